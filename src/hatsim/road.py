@@ -1,0 +1,186 @@
+"""Distance-indexed routes and the paper's road profile (Eqs. 21-22).
+
+A :class:`Route` samples a road at increasing distances: elevation, grade (dz/ds as a fraction,
+``tan`` of the road angle), an optional speed limit and stops. Between samples the grade and the
+speed limit hold from the left sample (as in VECTO's distance cycles); the elevation is linear.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hatsim.errors import HatsimInputError
+
+MAX_GRADE = 0.30
+"""Largest grade hatsim accepts anywhere (30 %)."""
+
+
+@dataclass(frozen=True)
+class Route:
+    """A road sampled at increasing distances.
+
+    Attributes
+    ----------
+    distance_m : ndarray
+        Sample distances along the road, strictly increasing, from 0 [m].
+    elevation_m : ndarray
+        Elevation at each sample [m].
+    grade : ndarray
+        Grade dz/ds at each sample (fraction; 0.03 is 3 %), holding to the next sample [-].
+    speed_limit_mps : ndarray
+        Speed limit from each sample on [m/s]; ``inf`` where there is none.
+    stop_s : ndarray
+        Time to stand still at each sample [s]; 0 where the truck does not stop.
+    name : str
+    """
+
+    distance_m: np.ndarray
+    elevation_m: np.ndarray
+    grade: np.ndarray
+    speed_limit_mps: np.ndarray = field(default=None)
+    stop_s: np.ndarray = field(default=None)
+    name: str = "route"
+
+    def __post_init__(self):
+        s = np.asarray(self.distance_m, dtype=float)
+        n = s.size
+        src = f"route {self.name!r}"
+        if n < 2:
+            raise HatsimInputError("needs at least 2 samples", source=src, field="distance_m")
+
+        def arr(name, value, default):
+            a = np.full(n, default, dtype=float) if value is None else np.asarray(value, float)
+            if a.shape != (n,):
+                raise HatsimInputError(f"{name} has {a.size} values for {n} distances",
+                                       source=src, field=name)
+            return a
+
+        z = arr("elevation_m", self.elevation_m, 0.0)
+        gr = arr("grade", self.grade, 0.0)
+        vl = arr("speed_limit_mps", self.speed_limit_mps, np.inf)
+        st = arr("stop_s", self.stop_s, 0.0)
+        if not np.all(np.isfinite(s)) or np.any(np.diff(s) <= 0):
+            i = int(np.argmax(~(np.diff(s) > 0))) if n > 1 else 0
+            raise HatsimInputError(f"distance_m must be finite and strictly increasing "
+                                   f"(sample {i + 1}: {s[min(i + 1, n - 1)]!r})",
+                                   source=src, field="distance_m")
+        bad = np.flatnonzero(~np.isfinite(gr) | (np.abs(gr) > MAX_GRADE))
+        if bad.size:
+            raise HatsimInputError(f"grade = {gr[bad[0]]!r} at {s[bad[0]]:g} m is outside the "
+                                   f"allowed range [-{MAX_GRADE:g}, {MAX_GRADE:g}]",
+                                   source=src, field="grade")
+        bad = np.flatnonzero(np.isnan(vl) | (vl < 0))
+        if bad.size:
+            raise HatsimInputError(f"speed_limit_mps = {vl[bad[0]]!r} at {s[bad[0]]:g} m is "
+                                   "outside the allowed range [0, inf]", source=src,
+                                   field="speed_limit_mps")
+        bad = np.flatnonzero(~np.isfinite(st) | (st < 0))
+        if bad.size:
+            raise HatsimInputError(f"stop_s = {st[bad[0]]!r} at {s[bad[0]]:g} m is outside the "
+                                   "allowed range [0, inf)", source=src, field="stop_s")
+        for name, a in (("distance_m", s), ("elevation_m", z), ("grade", gr),
+                        ("speed_limit_mps", vl), ("stop_s", st)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def length_m(self) -> float:
+        return float(self.distance_m[-1] - self.distance_m[0])
+
+    @property
+    def slope_rad(self) -> np.ndarray:
+        """Road angle theta = atan(grade) [rad]."""
+        return np.arctan(self.grade)
+
+    def grade_at(self, s_m) -> np.ndarray:
+        """Grade at distances ``s_m``, held from the left sample [-]."""
+        i = np.clip(np.searchsorted(self.distance_m, s_m, side="right") - 1, 0,
+                    self.distance_m.size - 1)
+        return self.grade[i]
+
+    def elevation_at(self, s_m) -> np.ndarray:
+        """Elevation at ``s_m``, linear between samples [m]."""
+        return np.interp(s_m, self.distance_m, self.elevation_m)
+
+    @classmethod
+    def from_grade(cls, distance_m, grade, *, speed_limit_mps=None, stop_s=None,
+                   name: str = "route", z0_m: float = 0.0) -> "Route":
+        """Build a route from grades, integrating elevation as VECTO does:
+        z_i = z_{i-1} + (s_i - s_{i-1}) grade_{i-1}."""
+        s = np.asarray(distance_m, float)
+        g = np.asarray(grade, float)
+        z = z0_m + np.concatenate([[0.0], np.cumsum(np.diff(s) * g[:-1])]) if s.size else s
+        return cls(s, z, g, speed_limit_mps, stop_s, name)
+
+
+def paper_profile(*, ramp_length_m: float = math.pi * 1000.0,
+                  flat_lengths_m: tuple[float, float, float] = (2000.0, 2000.0, 2000.0),
+                  grade_limit: float = 0.03, step_m: float = 1.0,
+                  speed_limit_mps: float | None = None) -> Route:
+    """The paper's road (Section 3): flat, hill, flat, downhill, flat.
+
+    The hill follows Eq. 21, h = A (cos gamma + 1) with pi <= gamma <= 2 pi, and the downhill
+    Eq. 22 with 0 <= gamma <= pi, gamma running linearly over a ramp of length L. The paper
+    writes A = 0.3 but gives neither its unit nor L (its Fig. 3 is not in the text), so hatsim
+    scales A so that the steepest grade equals ``grade_limit`` (the DNIT rule: 3 % for type III
+    roads at 80 km/h): dh/ds = A pi / L sin(gamma), hence A = grade_limit L / pi and the hill
+    height is 2 A. The default L = pi km gives a 60 m hill; the other reading of the paper,
+    A = 0.3 km, needs L = 31.4 km for the same 3 % (a 600 m hill). The peak power depends only on
+    the grade limit; the energies scale with the height.
+
+    Parameters
+    ----------
+    ramp_length_m : float
+        Length L of the hill and of the downhill [m].
+    flat_lengths_m : (float, float, float)
+        Lengths of flat stretches 1, 2 and 3 [m].
+    grade_limit : float
+        Steepest grade, (0, 0.3] [-].
+    step_m : float
+        Sample spacing [m].
+    """
+    if not (0 < grade_limit <= MAX_GRADE):
+        raise HatsimInputError(f"grade_limit = {grade_limit!r} is outside the allowed range "
+                               f"(0, {MAX_GRADE:g}]", field="grade_limit")
+    if not (ramp_length_m > 0 and math.isfinite(ramp_length_m)):
+        raise HatsimInputError(f"ramp_length_m = {ramp_length_m!r} is outside the allowed range "
+                               "(0, inf)", field="ramp_length_m")
+    if len(flat_lengths_m) != 3 or any(not (f >= 0 and math.isfinite(f)) for f in flat_lengths_m):
+        raise HatsimInputError(f"flat_lengths_m = {flat_lengths_m!r} must be three lengths in "
+                               "[0, inf)", field="flat_lengths_m")
+    if not (0 < step_m <= 100):
+        raise HatsimInputError(f"step_m = {step_m!r} is outside the allowed range (0, 100]",
+                               field="step_m")
+    f1, f2, f3 = flat_lengths_m
+    L = ramp_length_m
+    amp = grade_limit * L / math.pi
+    total = f1 + L + f2 + L + f3
+    n = int(math.ceil(total / step_m)) + 1
+    s = np.linspace(0.0, total, n)
+    z = np.zeros(n)
+    g = np.zeros(n)
+    hill = (s >= f1) & (s <= f1 + L)
+    gam = math.pi + math.pi * (s[hill] - f1) / L          # pi .. 2 pi, Eq. 21
+    z[hill] = amp * (np.cos(gam) + 1.0)
+    g[hill] = -amp * math.pi / L * np.sin(gam)
+    top = (s > f1 + L) & (s < f1 + L + f2)
+    z[top] = 2 * amp
+    d0 = f1 + L + f2
+    down = (s >= d0) & (s <= d0 + L)
+    gam = math.pi * (s[down] - d0) / L                     # 0 .. pi, Eq. 22
+    z[down] = amp * (np.cos(gam) + 1.0)
+    g[down] = -amp * math.pi / L * np.sin(gam)
+    vl = None if speed_limit_mps is None else np.full(n, float(speed_limit_mps))
+    return Route(s, z, g, vl, None, name="paper")
+
+
+def paper_segments(route: Route, ramp_length_m: float, flat_lengths_m) -> np.ndarray:
+    """Label each sample of :func:`paper_profile` with its stretch: 0 flat 1, 1 hill, 2 flat 2,
+    3 downhill, 4 flat 3 (the five cases of Eqs. 16-20)."""
+    f1, f2, _ = flat_lengths_m
+    edges = np.array([f1, f1 + ramp_length_m, f1 + ramp_length_m + f2,
+                      f1 + 2 * ramp_length_m + f2])
+    return np.searchsorted(edges, route.distance_m, side="left").astype(int)
