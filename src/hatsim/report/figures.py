@@ -1,0 +1,98 @@
+"""Figures made from results (never inside the simulation). Matplotlib, Agg backend."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def paper_figure(series, path: Path, title: str = "") -> Path:
+    """Fig. 4 of the paper: road profile and trailer-axle electric power against distance.
+
+    Parameters
+    ----------
+    series : pandas.DataFrame
+        ``QuasiStaticResult.series``.
+    path : Path
+        PNG to write.
+    """
+    plt = _plt()
+    km = series["distance_m"].to_numpy() / 1000.0
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
+    ax1.plot(km, series["elevation_m"], color="tab:brown")
+    ax1.set_ylabel("elevation [m]")
+    ax1b = ax1.twinx()
+    ax1b.plot(km, 100 * series["grade"], color="tab:gray", lw=0.8, ls="--")
+    ax1b.set_ylabel("grade [%]")
+    ax1.set_title(title or "Road profile and electric power from the trailer axle")
+    ax2.plot(km, series["em_shaft_power_w"] / 1000.0, label="e-axle motor (shaft)")
+    ax2.plot(km, series["em_wheel_power_w"] / 1000.0, lw=0.8, ls="--",
+             label="at the trailer wheels (P_e - P_c)")
+    ax2.axhline(0, color="k", lw=0.5)
+    ax2.set_xlabel("distance [km]")
+    ax2.set_ylabel("power [kW]")
+    ax2.legend(loc="best")
+    ax2.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def timeseries_figure(df, path: Path, title: str = "") -> Path:
+    """Speed, gear, engine and e-axle power, and elevation against distance of a simulation."""
+    plt = _plt()
+    km = df["distance_m"].to_numpy() / 1000.0
+    fig, axs = plt.subplots(4, 1, sharex=True, figsize=(9, 9), constrained_layout=True)
+    axs[0].plot(km, df["speed_mps"] * 3.6, label="speed")
+    axs[0].plot(km, df["target_speed_mps"] * 3.6, lw=0.8, ls="--", label="target")
+    axs[0].set_ylabel("km/h")
+    axs[0].legend(loc="best")
+    axs[0].set_title(title)
+    axs[1].step(km, df["gear"], where="post")
+    axs[1].set_ylabel("gear")
+    axs[2].plot(km, df["engine_power_w"] / 1000.0, label="engine")
+    axs[2].plot(km, df["em_power_w"] / 1000.0, label="e-axle motor")
+    axs[2].plot(km, -df["brake_power_w"] / 1000.0, lw=0.8, label="brakes")
+    axs[2].set_ylabel("kW")
+    axs[2].legend(loc="best")
+    axs[3].plot(km, df["elevation_m"], color="tab:brown")
+    axs[3].set_ylabel("elevation [m]")
+    axs[3].set_xlabel("distance [km]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def comparison_figure(x_a, ys_a, x_b, ys_b, labels, path: Path, names=("hatsim", "VECTO"),
+                      xlabel="distance [km]", title="") -> Path:
+    """Side-by-side traces of two runs (e.g. hatsim and VECTO) on shared axes."""
+    plt = _plt()
+    n = len(labels)
+    fig, axs = plt.subplots(n, 1, sharex=True, figsize=(10, 2.4 * n), constrained_layout=True)
+    axs = np.atleast_1d(axs)
+    for ax, ya, yb, lab in zip(axs, ys_a, ys_b, labels):
+        ax.plot(x_b, yb, lw=1.0, label=names[1], color="tab:orange")
+        ax.plot(x_a, ya, lw=0.8, label=names[0], color="tab:blue")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axs[0].legend(loc="best")
+    axs[0].set_title(title)
+    axs[-1].set_xlabel(xlabel)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
