@@ -61,6 +61,41 @@ def paper(
             typer.echo(f"\nwrote {out / 'paper_fig4.png'} and {out / 'paper_series.csv'}")
 
 
+@app.command()
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario TOML file."),
+    out: Path = typer.Option(Path("out/run"), "--out", help="Folder for the outputs."),
+    json_out: bool = typer.Option(False, "--json", help="Also print the KPIs as JSON."),
+    figure: bool = typer.Option(True, "--figure/--no-figure", help="Write timeseries.png."),
+):
+    """Run one time-domain simulation from a scenario file.
+
+    Writes timeseries.parquet, timeseries.csv and kpis.json (and timeseries.png) into --out.
+    """
+    from hatsim.io.export import dumps, timeseries_writers, write_atomically
+    from hatsim.io.scenario import load_scenario
+    from hatsim.simulate import simulate
+
+    try:
+        sc = load_scenario(scenario)
+        res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
+        writers = timeseries_writers(res.df, res.kpis)
+        if figure:
+            from hatsim.report.figures import timeseries_figure
+
+            writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p, title=sc.name)
+        write_atomically(out, writers)
+    except HatsimInputError as exc:
+        _fail(exc)
+    if json_out:
+        typer.echo(dumps(res.kpis))
+    else:
+        k = res.kpis
+        typer.echo(f"{sc.name}: {k['distance_km']:.2f} km in {k['trip_time_s']:.0f} s "
+                   f"({k['mean_speed_kmh']:.1f} km/h), fuel {k['fuel_l_per_100km']:.1f} L/100km, "
+                   f"peak e-axle {k['peak_em_power_kw']:.0f} kW; wrote {out}/")
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point."""
     try:

@@ -301,12 +301,15 @@ class Truck(Model):
                    for t in (self.tyres_front, self.tyres_drive, self.tyres_trailer))
 
 
-def build(model: type[Model], data: dict[str, Any], source: str | None = None):
-    """Validate ``data`` into ``model``, raising a :class:`HatsimInputError` on bad input."""
+def build(model: type[Model], data: dict[str, Any], source: str | None = None,
+          prefix: str = ""):
+    """Validate ``data`` into ``model``, raising a :class:`HatsimInputError` on bad input.
+
+    ``prefix`` is the dotted location of ``data`` in its file (e.g. ``driver``)."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise from_validation_error(exc, source=source) from None
+        raise from_validation_error(exc, source=source, prefix=prefix) from None
 
 
 def with_overrides(truck: Truck, overrides: dict[str, Any], source: str | None = None) -> Truck:
@@ -384,15 +387,17 @@ def generic_40t(**overrides) -> Truck:
     standard semitrailer 7 500 kg, full payload 25 400 kg; RRC 0.0055 steer, 0.0065 drive,
     0.00555 trailer; r_dyn 0.488 m; wheel inertia 14.9 / 19.2 kg m^2); CdA 6.3 m^2 (declared
     value of that truck); geometry of a typical 4x2 tractor (wheelbase 3.8 m, fifth wheel
-    0.5 m ahead of the drive axle) and a 13.6 m semitrailer (kingpin to axle-group centre 7.7 m).
+    0.7 m ahead of the drive axle, empty tractor about 4.9 t front / 2.2 t rear) and a 13.6 m
+    semitrailer (kingpin to axle-group centre 7.7 m, payload centred 5.1 m behind the kingpin
+    so that the axles stay within EU limits): static loads 6.9 / 11.3 / 21.8 t at 40 t.
     """
     data = dict(
         name="generic_40t",
-        tractor=dict(mass_kg=7100.0, wheelbase_m=3.8, cog_from_front_axle_m=1.3,
-                     cog_height_m=1.0, fifth_wheel_from_front_axle_m=3.3,
+        tractor=dict(mass_kg=7100.0, wheelbase_m=3.8, cog_from_front_axle_m=1.2,
+                     cog_height_m=1.0, fifth_wheel_from_front_axle_m=3.1,
                      fifth_wheel_height_m=1.15),
         trailer=dict(mass_kg=7500.0 + 25400.0, payload_kg=25400.0, kingpin_to_axle_m=7.7,
-                     cog_from_kingpin_m=5.6, cog_height_m=1.9),
+                     cog_from_kingpin_m=5.1, cog_height_m=1.9),
         aero=dict(cd=0.63, frontal_area_m2=10.0, air_density_kg_m3=1.188),
         tyres_front=dict(rr_a=0.0055, rr_b=0.0, rolling_radius_m=0.4883, wheels=2,
                          wheel_inertia_kgm2=14.9),

@@ -7,6 +7,9 @@ References
 
 Notes
 -----
+Every function is plain Python over numpy (so it works on arrays) and is registered with
+numba's ``register_jitable``, so the compiled simulation kernel calls the very same source.
+
 The paper calls W_1 and W_2 weights but multiplies them by g (Eqs. 4-5): they are masses, and
 the functions here take masses in kg. Its Eq. 1 puts the resistances on the right-hand side with
 a plus sign; hatsim writes the balance as m a = F_traction - (Q_a + Q_s + Q_r).
@@ -15,10 +18,12 @@ a plus sign; hatsim writes the balance as m a = F_traction - (Q_a + Q_s + Q_r).
 from __future__ import annotations
 
 import numpy as np
+from numba.extending import register_jitable
 
 KMH_PER_MPS = 3.6
 
 
+@register_jitable
 def dynamic_pressure(speed_mps, air_density_kg_m3):
     """Dynamic pressure q = rho V_r^2 / 2, Eq. 3 [Pa].
 
@@ -32,6 +37,7 @@ def dynamic_pressure(speed_mps, air_density_kg_m3):
     return 0.5 * air_density_kg_m3 * speed_mps * speed_mps
 
 
+@register_jitable
 def aero_drag_force(speed_mps, cd_area_m2, air_density_kg_m3):
     """Aerodynamic drag Q_a = q C_x A, Eq. 2 [N].
 
@@ -47,6 +53,7 @@ def aero_drag_force(speed_mps, cd_area_m2, air_density_kg_m3):
     return dynamic_pressure(speed_mps, air_density_kg_m3) * cd_area_m2
 
 
+@register_jitable
 def slope_force(mass_kg, slope_rad, gravity_mps2=9.81):
     """Slope resistance Q_s = (W_1 + W_2) g sin(theta), Eq. 4 [N].
 
@@ -62,6 +69,7 @@ def slope_force(mass_kg, slope_rad, gravity_mps2=9.81):
     return mass_kg * gravity_mps2 * np.sin(slope_rad)
 
 
+@register_jitable
 def rolling_coefficient(speed_mps, a, b):
     """Speed-dependent rolling coefficient f = a + b (V_r/100)^2 with V_r in km/h, Eq. 6 [-].
 
@@ -72,6 +80,7 @@ def rolling_coefficient(speed_mps, a, b):
     return a + b * (v_kmh / 100.0) ** 2
 
 
+@register_jitable
 def rolling_force(normal_load_n, coefficient):
     """Rolling resistance of the load an axle (or the whole truck) carries, f N [N].
 
@@ -80,11 +89,13 @@ def rolling_force(normal_load_n, coefficient):
     return coefficient * normal_load_n
 
 
+@register_jitable
 def normal_weight(mass_kg, slope_rad, gravity_mps2=9.81):
     """Weight component normal to the road, (W_1 + W_2) g cos(theta) [N] (Eq. 5)."""
     return mass_kg * gravity_mps2 * np.cos(slope_rad)
 
 
+@register_jitable
 def wheel_tangential_speed(speed_mps, slip):
     """Tangential speed of the wheel V_t = V_r / (1 - e), Eq. 12 [m/s].
 
@@ -98,6 +109,7 @@ def wheel_tangential_speed(speed_mps, slip):
     return speed_mps / (1.0 - slip)
 
 
+@register_jitable
 def linear_slip(longitudinal_force_n, normal_load_n, slip_stiffness):
     """Longitudinal slip from a linear slip-stiffness tyre model, e = (F_x/F_z)/C [-].
 

@@ -1,0 +1,828 @@
+"""The compiled time-domain loop (numba ``njit``, ``cache=True``).
+
+Everything Python-level (validation, tables, strategies' set-up) happens in
+:mod:`hatsim.simulate`; this module holds only the sequential inner loop and the few scalar
+helpers it needs. The physics formulas are the shared ones of :mod:`hatsim.physics`, compiled
+here unchanged (one formula, one place). Setting ``NUMBA_DISABLE_JIT=1`` runs the very same
+code in pure Python.
+
+Step scheme
+-----------
+Each step has a constant acceleration a over dt: v2 = v1 + a dt, ds = (v1 + v2)/2 dt. Forces
+are evaluated at the predicted mid-step speed; every power written out is the step's mean
+(force x mean speed), so sum(P dt) is the step's work and the energy balance closes to
+round-off: engine + motor = kinetic + potential + aero + rolling + brake + losses.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hatsim.physics import axles as _axles
+from hatsim.physics import driveline as _dl
+from hatsim.physics import engine as _eng
+from hatsim.physics import loads as _loads
+
+_jit = njit(cache=True)
+
+aero_drag_force = _loads.aero_drag_force          # register_jitable: same source
+rolling_coefficient = _loads.rolling_coefficient
+linear_slip = _loads.linear_slip
+axle_loads = _jit(_axles.axle_loads)
+bilinear = _dl.bilinear_jit
+inverse_torque = _dl.inverse_torque_jit
+curve_torque = _jit(_eng.curve_torque)
+
+# ---- indices into the scalar parameter vector P -------------------------------------------
+(P_MASS, P_MRED, P_G, P_RHO, P_RR_A1, P_RR_B1, P_RR_A2, P_RR_B2, P_RR_A3, P_RR_B3,
+ P_R2, P_R3, P_MU2, P_MU3, P_CS2, P_CS3, P_SLIP_ON, P_AERO_H, P_AERO_SHARE,
+ P_W_IDLE, P_W_MAX, P_W_RATED, P_I_ENG, P_P_AUX, P_AXLE_RATIO,
+ P_T_INTERRUPT, P_T_MIN_SHIFT, P_RESERVE, P_START_GEAR, P_W_SLIP, P_CLUTCH_LOSS,
+ P_EM_ON, P_EM_TMAX, P_EM_PMAX, P_EM_WMAX, P_EM_RATIO, P_EM_ETA_DRIVE, P_EM_ETA_ELEC,
+ P_DT_MAX, P_DS_MAX, P_KP, P_KI, P_LAC_ON, P_LAC_DEC, P_LAC_VMIN, P_OVERSPEED,
+ P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V,
+ P_CRUISE) = range(52)
+N_PARAMS = 52
+
+# strategy kinds
+STRAT_NONE = 0
+STRAT_PAPER = 1
+STRAT_PLAN = 2
+
+# driver modes written to the time series
+MODE_STAND = 0
+MODE_DRIVE = 1
+MODE_COAST = 2
+MODE_BRAKE = 3
+MODE_SHIFT = 4
+
+# output columns
+(O_T, O_DT, O_S, O_V, O_VT, O_A, O_GRADE, O_Z, O_GEAR, O_CLUTCH, O_WE, O_TE, O_PE, O_PAUX,
+ O_PFLY, O_TEM, O_PEM, O_PEM_EL, O_PBRAKE, O_PAERO, O_PROLL, O_PGRADE, O_PKIN, O_PLGB,
+ O_PLAX, O_PLEM, O_PLCL, O_PSLIP, O_N1, O_N2, O_N3, O_E2, O_E3, O_TRAC, O_LIMITED, O_MODE,
+ O_F2, O_F3) = range(38)
+N_OUT = 38
+
+
+@njit(cache=True)
+def interp1(x, xs, ys):
+    """Linear interpolation, constant outside (scalar)."""
+    n = xs.size
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    i = np.searchsorted(xs, x) - 1
+    f = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] + f * (ys[i + 1] - ys[i])
+
+
+@njit(cache=True)
+def seg_index(s, sg):
+    """Index i of the route sample with sg[i] <= s < sg[i+1] (clamped)."""
+    i = np.searchsorted(sg, s, side="right") - 1
+    if i < 0:
+        return 0
+    if i > sg.size - 1:
+        return sg.size - 1
+    return i
+
+
+@njit(cache=True)
+def brake_envelope(sg, vt, stop, d0_v, d0_d, lac_dec):
+    """Backward passes: the highest speed at each sample from which the driver can still meet
+    every lower target ahead, braking along the acceleration-limit curve (distance table
+    D0(v) = int_0^v v/|a_min(v)| dv) and coasting at a constant ``lac_dec``.
+
+    Returns (E_brake, E_coast, bind) where bind[i] is the sample whose target binds E_coast[i].
+    """
+    n = sg.size
+    eb = np.empty(n)
+    ec = np.empty(n)
+    bind = np.empty(n, dtype=np.int64)
+    last = vt[n - 1] if stop[n - 1] <= 0 else 0.0
+    eb[n - 1] = last
+    ec[n - 1] = last
+    bind[n - 1] = n - 1
+    for i in range(n - 2, -1, -1):
+        ds = sg[i + 1] - sg[i]
+        # braking curve: D0(v_i) = D0(v_{i+1}) + ds
+        d = interp1(eb[i + 1], d0_v, d0_d) + ds
+        vb = interp1(d, d0_d, d0_v)
+        # a target change at s_{i+1} binds with the next sample's target
+        lim = vt[i]
+        if stop[i] > 0:
+            lim = 0.0
+        eb[i] = min(lim, vb)
+        vc = math.sqrt(ec[i + 1] * ec[i + 1] + 2.0 * lac_dec * ds)
+        if lim <= vc:
+            ec[i] = lim
+            bind[i] = i
+        else:
+            ec[i] = vc
+            bind[i] = bind[i + 1]
+    return eb, ec, bind
+
+
+@njit(cache=True)
+def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_done):
+    """Envelope speed at distance s inside segment i (see :func:`brake_envelope`); a stop at
+    sample i that has been served (i <= stop_done) no longer binds."""
+    if i >= sg.size - 1:
+        return env[sg.size - 1] if sg.size - 1 > stop_done else vt[sg.size - 1]
+    lim = vt[i]
+    if stop[i] > 0 and s <= sg[i] + 1e-9 and i > stop_done:
+        lim = 0.0
+    ds = sg[i + 1] - s
+    if is_brake:
+        v = interp1(interp1(env[i + 1], d0_v, d0_d) + ds, d0_d, d0_v)
+    else:
+        v = math.sqrt(env[i + 1] * env[i + 1] + 2.0 * lac_dec * ds)
+    return min(lim, v)
+
+
+@njit(cache=True)
+def gear_in_torque(tg, tab, g, wg, w_in, t_out):
+    """Gearbox input torque for gear g at input speed w_in and output torque t_out."""
+    return bilinear(wg, tg[g], tab[g], w_in, t_out)
+
+
+@njit(cache=True)
+def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
+    """Wheel force f2 of the drive axle -> (w_in, T_in gearbox, axle in torque, T_out gb)."""
+    r2 = P[P_R2]
+    ia = P[P_AXLE_RATIO]
+    w_wheel = v_t2 / r2
+    t_wheel = f2 * r2
+    w_ax = w_wheel * ia
+    t_ax_in = bilinear(awg, atg, atab, w_ax, t_wheel)
+    w_in = w_ax * ratios[gear]
+    t_in = gear_in_torque(tg, tab, gear, wg, w_in, t_ax_in)
+    return w_in, t_in, t_ax_in
+
+
+@njit(cache=True)
+def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
+    """Gearbox input torque -> wheel force of the drive axle (inverse of the loss maps)."""
+    r2 = P[P_R2]
+    ia = P[P_AXLE_RATIO]
+    w_ax = v_t2 / r2 * ia
+    w_in = w_ax * ratios[gear]
+    t_ax_in = inverse_torque(wg, tg[gear], tab[gear], w_in, t_in)
+    t_wheel = inverse_torque(awg, atg, atab, w_ax, t_ax_in)
+    return t_wheel / r2
+
+
+@njit(cache=True)
+def em_limits(P, v_t3):
+    """Trailer motor: (max wheel force driving, max wheel force braking >= 0, w_motor)."""
+    if P[P_EM_ON] <= 0:
+        return 0.0, 0.0, 0.0
+    r3 = P[P_R3]
+    wm = v_t3 / r3 * P[P_EM_RATIO]
+    if wm >= P[P_EM_WMAX]:
+        return 0.0, 0.0, wm
+    tmax = P[P_EM_TMAX]
+    if wm > 1e-6 and P[P_EM_PMAX] / wm < tmax:
+        tmax = P[P_EM_PMAX] / wm
+    eta = P[P_EM_ETA_DRIVE]
+    f_drive = tmax * P[P_EM_RATIO] * eta / r3
+    f_brake = tmax * P[P_EM_RATIO] / eta / r3
+    return f_drive, f_brake, wm
+
+
+@njit(cache=True)
+def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_min, mode):
+    """The strategy hook: trailer wheel force the e-axle should give this step [N].
+
+    Parameters
+    ----------
+    kind : int
+        STRAT_NONE (0: no e-axle force), STRAT_PAPER (1: the engine holds the flat-road power
+        sp[0] [W at the wheels] at the reference speed, the motor gives the rest of the demand,
+        Eqs. 16-20; below the speed sp[1] the engine alone drives), STRAT_PLAN (2: a force planned over distance, e.g. by dynamic programming
+        over the road ahead, interpolated from (plan_s, plan_f)).
+    sp : array
+        Strategy parameters.
+    f_req : float
+        Total tractive force the driver asks for at the wheels [N].
+    f_em_max, f_em_min : float
+        The e-axle's current force limits (driving >= 0, braking <= 0) [N].
+    mode : int
+        The driver's mode this step (MODE_DRIVE, MODE_COAST, MODE_BRAKE, ...).
+    """
+    f = 0.0
+    if kind == STRAT_PAPER:
+        if v >= sp[1] and mode == MODE_DRIVE:
+            f = f_req - sp[0] / v
+    elif kind == STRAT_PLAN:
+        f = interp1(s, plan_s, plan_f)
+    if f > f_em_max:
+        f = f_em_max
+    if f < f_em_min:
+        f = f_em_min
+    return f
+
+
+@njit(cache=True)
+def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, fl_w, fl_t,
+                wg, tg, tab, awg, atg, atab, allow_normal):
+    """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
+
+    Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
+    (engine below idle or above the upper limit).
+    """
+    ng = ratios.size
+    r2 = P[P_R2]
+    ia = P[P_AXLE_RATIO]
+    w_wheel_ax = v_t2 / r2 * ia
+    w_in = w_wheel_ax * ratios[gear]
+    # emergency
+    if w_in < P[P_W_IDLE] and gear > 0:
+        g = gear - 1
+        while g > 0 and w_wheel_ax * ratios[g] < P[P_W_IDLE]:
+            g -= 1
+        return g
+    if w_in >= P[P_W_UP_EMERG] and gear < ng - 1:
+        g = gear + 1
+        while g < ng - 1 and w_wheel_ax * ratios[g] >= P[P_W_UP_EMERG]:
+            g += 1
+        return g
+    if not allow_normal:
+        return gear
+    _, t_in, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+                                     atab)
+    # downshift while below the downshift line
+    g = gear
+    while g > 0:
+        w = w_wheel_ax * ratios[g]
+        _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg, atab)
+        if below_line(w, t, w_dn_t, w_dn_T):
+            g -= 1
+        else:
+            break
+    if g != gear:
+        return g
+    # upshift while above the upshift line
+    while g < ng - 1:
+        w = w_wheel_ax * ratios[g]
+        _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg, atab)
+        if above_line(w, t, w_up_t, w_up_T):
+            g += 1
+        else:
+            break
+    if g != gear:
+        return g
+    # early upshift: one gear, if above idle, not below its downshift line and with reserve
+    if g < ng - 1:
+        gn = g + 1
+        w = w_wheel_ax * ratios[gn]
+        if w >= P[P_W_IDLE] * 1.0:
+            _, t, _ = tractor_engine_side(P, f2_req, v_t2, gn, ratios, wg, tg, tab, awg, atg,
+                                          atab)
+            t_e = t + P[P_P_AUX] / max(w, 1.0)
+            t_full = curve_torque(w, fl_w, fl_t)
+            if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full:
+                return gn
+    return g
+
+
+@njit(cache=True)
+def _side(w, t, wa, ta, wb, tb):
+    # > 0 when (w, t) lies left of / above the directed segment a -> b
+    return (wb - wa) * (t - ta) - (tb - ta) * (w - wa)
+
+
+@njit(cache=True)
+def below_line(w, t, ws, ts):
+    """True when (w, t) lies left of/above the downshift polyline or below its first speed."""
+    if w < ws[0]:
+        return True
+    if w > ws[ws.size - 1]:
+        return False
+    for k in range(ws.size - 1):
+        if ws[k] <= w <= ws[k + 1]:
+            if ws[k + 1] == ws[k]:
+                continue
+            return _side(w, t, ws[k], ts[k], ws[k + 1], ts[k + 1]) > 0
+    return False
+
+
+@njit(cache=True)
+def above_line(w, t, ws, ts):
+    """True when (w, t) lies right of/below the upshift polyline or beyond its last speed."""
+    if w > ws[ws.size - 1]:
+        return True
+    if w < ws[0]:
+        return False
+    for k in range(ws.size - 1):
+        if ws[k] <= w <= ws[k + 1]:
+            if ws[k + 1] == ws[k]:
+                continue
+            return _side(w, t, ws[k], ts[k], ws[k + 1], ts[k + 1]) < 0
+    return False
+
+
+@njit(cache=True)
+def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab):
+    """Highest gear whose full load at the clutch-slip speed gives f_need with reserve."""
+    ng = ratios.size
+    w_slip = P[P_W_SLIP]
+    for g in range(ng - 1, -1, -1):
+        t_avail = (curve_torque(w_slip, fl_w, fl_t) - P[P_P_AUX] / w_slip) * (1.0 - P[P_RESERVE])
+        f = tractor_wheel_force(P, t_avail, 0.01, g, ratios, wg, tg, tab, awg, atg, atab)
+        # require the launch speed 2 m/s to be reachable above the slip threshold in this gear
+        w_at_2 = 2.0 / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
+        if f >= f_need and w_at_2 >= w_slip:
+            return g
+    return 0
+
+
+@njit(cache=True)
+def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v, acc_max,
+               acc_min, cda_v, cda_t, fl_w, fl_t, dr_w, dr_t, ratios, wg, tg, tab, awg, atg,
+               atab, w_up_t, w_up_T, w_dn_t, w_dn_T, sp, plan_s, plan_f, geom, out):
+    """Simulate the whole route; fill ``out`` row by row and return the number of rows."""
+    n_max = out.shape[0]
+    s_end = sg[sg.size - 1]
+    m = P[P_MASS]
+    m_in = m + P[P_MRED]
+    g_acc = P[P_G]
+    rho = P[P_RHO]
+    r2 = P[P_R2]
+    r3 = P[P_R3]
+    I_e = P[P_I_ENG]
+    p_aux = P[P_P_AUX]
+    ia = P[P_AXLE_RATIO]
+    ng = ratios.size
+    kind = int(P[P_STRATEGY])
+    slip_on = P[P_SLIP_ON] > 0
+
+    t = 0.0
+    s = sg[0]
+    v = 0.0
+    gear = int(P[P_START_GEAR]) - 1
+    if gear < 0:
+        gear = 0
+    clutch = 0           # 0 open, 1 slipping, 2 closed
+    w_e = P[P_W_IDLE]
+    a_prev = 0.0
+    integ = 0.0
+    t_last_shift = -1e9
+    shift_left = 0.0
+    shift_target = gear
+    w_shift_from = w_e
+    stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
+    stop_done = -1       # index of the last stop served
+    if stand_left > 0:
+        stop_done = 0
+    latched = False
+    braking = False
+    lat_s = 0.0
+    lat_v = 0.0
+    e2 = 0.0
+    e3 = 0.0
+    n1 = 0.0
+    n2 = 0.0
+    n3 = 0.0
+    k = 0
+    at_end = False
+    while k < n_max and not at_end:
+        i = seg_index(s, sg)
+        z = interp1(s, sg, zg)
+        # grade of the step: mean slope of the elevation over the predicted step (VECTO's
+        # theta = atan(dz/ds)); at rest, the grade of the sample
+        ds_look = max(v, 0.0) * min(P[P_DT_MAX], P[P_DS_MAX] / max(v, 1e-3))
+        if ds_look > 1e-3 and s + ds_look <= s_end:
+            grade = (interp1(s + ds_look, sg, zg) - z) / ds_look
+        else:
+            grade = grade_g[i]
+        th = math.atan(grade)
+        vt = vt_g[i]
+        if stop_g[i] > 0 and i > stop_done and s >= sg[i] - 1e-6 and v < 0.05:
+            # arrived at a stop sample
+            stand_left = stop_g[i]
+            stop_done = i
+            v = 0.0
+            s = sg[i]
+        row = out[k]
+        mode = MODE_DRIVE
+        # ---------------------------------------------------------------- standing
+        if stand_left > 0 or (v <= 0.0 and s >= s_end - 1e-6):
+            if s >= s_end - 1e-6 and stand_left <= 0:
+                at_end = True
+                break
+            dt = min(P[P_DT_MAX], stand_left)
+            stand_left -= dt
+            if stand_left < 1e-9:
+                stand_left = 0.0
+            w_prev = w_e
+            w_e = P[P_W_IDLE]
+            p_fly = 0.5 * I_e * (w_e * w_e - w_prev * w_prev) / dt
+            t_e = (p_aux + p_fly) / w_e
+            clutch = 0
+            t += dt
+            row[:] = 0.0
+            row[O_T] = t
+            row[O_DT] = dt
+            row[O_S] = s
+            row[O_VT] = 0.0
+            row[O_GRADE] = grade
+            row[O_Z] = z
+            row[O_GEAR] = 0
+            row[O_WE] = w_e
+            row[O_TE] = t_e
+            row[O_PE] = t_e * w_e
+            row[O_PAUX] = p_aux
+            row[O_PFLY] = p_fly
+            row[O_MODE] = MODE_STAND
+            nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6],
+                            geom[7], geom[8], geom[9], th, 0.0, 0.0, 0.0, P[P_AERO_H], g_acc,
+                            0.0)
+            row[O_N1] = nn[0]
+            row[O_N2] = nn[1]
+            row[O_N3] = nn[2]
+            k += 1
+            continue
+
+        # ---------------------------------------------------------------- step length
+        if v > 0.0:
+            dt = min(P[P_DT_MAX], P[P_DS_MAX] / v)
+        else:
+            dt = min(P[P_DT_MAX], math.sqrt(2.0 * P[P_DS_MAX] / max(interp1(0.0, acc_v, acc_max),
+                                                                    0.1)))
+        if t + dt > P[P_T_END_MAX]:
+            break
+        # ---------------------------------------------------------------- driver
+        e_b = envelope_at(s, i, sg, eb, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
+                          stop_done)
+        e_c = envelope_at(s, i, sg, ec, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], False,
+                          stop_done)
+        a_hi = interp1(v, acc_v, acc_max)
+        a_lo = interp1(v, acc_v, acc_min)
+        # look-ahead coasting latch
+        if latched and s >= lat_s - 1e-6:
+            latched = False
+        if (not latched) and P[P_LAC_ON] > 0 and v >= P[P_LAC_VMIN] and v > e_c + 1e-3:
+            j = bind[min(i + 1, sg.size - 1)]
+            latched = True
+            lat_s = sg[j]
+            lat_v = vt_g[j] if stop_g[j] <= 0 else 0.0
+        # brake phase: starts on the braking curve, holds until no lower target binds
+        if v > e_b + 1e-3:
+            braking = True
+        elif braking and (e_b >= vt - 1e-6 or v <= 0.0):
+            braking = False
+        want_brake = braking
+        v_ref = min(vt, e_b)
+        if latched:
+            v_ref = min(v_ref, max(lat_v, e_b if e_b < lat_v else lat_v))
+        overspeed_ok = grade < 0.0 and vt > P[P_OVERSPEED_VMIN]
+        v_upper = vt + (P[P_OVERSPEED] if overspeed_ok else 0.0)
+        # acceleration command
+        if want_brake:
+            mode = MODE_BRAKE
+            ds_p = max(v * dt, 1e-3)
+            e_next = envelope_at(min(s + ds_p, s_end), seg_index(min(s + ds_p, s_end), sg),
+                                 sg, eb, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
+                                 stop_done)
+            a_cmd = (e_next * e_next - v * v) / (2.0 * ds_p)
+            a_cmd = min(max(a_cmd, 3.0 * a_lo), 0.0)
+            integ = 0.0
+        elif latched and v > lat_v + 1e-3:
+            # look-ahead coasting: engine on its drag curve, deceleration at most lac_dec
+            mode = MODE_COAST
+            a_cmd = -P[P_LAC_DEC]
+            integ = 0.0
+        else:
+            err = v_ref - v
+            a_cmd = P[P_KP] * err + P[P_KI] * integ
+            if v < 0.5 and v_ref > 0.5:
+                a_cmd = a_hi
+            if a_cmd > a_hi:
+                a_cmd = a_hi
+            elif a_cmd < a_lo:
+                a_cmd = a_lo
+            else:
+                integ += err * dt
+        # final approach to a stop: land on it
+        j_stop = -1
+        if i + 1 < sg.size and stop_g[i + 1] > 0 and i + 1 > stop_done:
+            j_stop = i + 1
+        elif stop_g[i] > 0 and i > stop_done and s < sg[i] + 1e-9:
+            j_stop = i
+        if j_stop >= 0 and v > 0.0:
+            d_rem = sg[j_stop] - s
+            if d_rem <= v * dt + 1e-9 or (d_rem < 2.0 and v < 1.0):
+                # constant deceleration that stops exactly at the stop
+                a_cmd = -v * v / (2.0 * max(d_rem, 1e-6))
+                dt = 2.0 * max(d_rem, 1e-6) / v
+                mode = MODE_BRAKE
+        if s_end - s <= v * dt and j_stop < 0 and v > 0:
+            dt = max((s_end - s) / v, 1e-4)
+            at_end = True
+
+        # ---------------------------------------------------------------- resistances
+        v_mid = max(v + 0.5 * a_cmd * dt, 0.0)
+        cda = interp1(v_mid, cda_v, cda_t)
+        f_aero = aero_drag_force(v_mid, cda, rho)
+        d1 = (1.0 - P[P_AERO_SHARE]) * f_aero
+        d2 = P[P_AERO_SHARE] * f_aero
+        nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6],
+                        geom[7], geom[8], geom[9], th, a_prev, d1, d2, P[P_AERO_H], g_acc, 0.0)
+        n1 = nn[0]
+        n2 = nn[1]
+        n3 = nn[2]
+        f_roll = (rolling_coefficient(v_mid, P[P_RR_A1], P[P_RR_B1]) * n1
+                  + rolling_coefficient(v_mid, P[P_RR_A2], P[P_RR_B2]) * n2
+                  + rolling_coefficient(v_mid, P[P_RR_A3], P[P_RR_B3]) * n3)
+        f_grade = m * g_acc * math.sin(th)
+        f_res = f_aero + f_roll + f_grade
+        f_req = m_in * a_cmd + f_res
+
+        # ---------------------------------------------------------------- e-axle (strategy)
+        v_t3 = v_mid / (1.0 - e3) if slip_on else v_mid
+        f3_max, f3_brk, w_m = em_limits(P, v_t3)
+        f3_lim_trac = P[P_MU3] * n3
+        trac = 0
+        f3_hi = min(f3_max, f3_lim_trac)
+        f3_lo = -min(f3_brk, f3_lim_trac)
+        f3 = strategy_force(kind, sp, plan_s, plan_f, s, v_mid, v_ref, f_req, f3_hi, f3_lo,
+                            mode)
+
+        # ---------------------------------------------------------------- tractor
+        v_t2 = v_mid / (1.0 - e2) if slip_on else v_mid
+        f2_req = f_req - f3
+        in_shift = shift_left > 0.0
+        # gear choice before the step (not while standing still or shifting)
+        allow = (t - t_last_shift) >= P[P_T_MIN_SHIFT]
+        if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
+            g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
+                                fl_w, fl_t, wg, tg, tab, awg, atg, atab, allow)
+            if g_new != gear:
+                shift_target = g_new
+                shift_left = P[P_T_INTERRUPT]
+                t_last_shift = t
+                w_shift_from = w_e
+                in_shift = shift_left > 0.0
+                if not in_shift:
+                    gear = g_new
+        if clutch == 0 and not in_shift and v_ref > 0.0 and mode != MODE_BRAKE:
+            # launch: choose the gear, close the clutch (slipping)
+            if P[P_START_GEAR] > 0:
+                gear = int(P[P_START_GEAR]) - 1
+            else:
+                f_need = m_in * min(a_hi, 0.6) + f_res
+                gear = launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab)
+            clutch = 1
+        w_ax = v_t2 / r2 * ia
+        f2 = 0.0
+        f_brake = 0.0
+        t_in = 0.0
+        t_ax_in = 0.0
+        t_e = 0.0
+        w_e_new = w_e
+        limited = 0
+        if in_shift:
+            mode = MODE_SHIFT
+            # traction interrupted: rolling with F2 = 0, brake only to respect v_upper
+            f2 = 0.0
+            a_roll = (f3 - f_res) / m_in
+            if want_brake:
+                f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+            elif v + a_roll * dt > max(v_upper, e_b) + 0.01 or a_roll > a_hi:
+                a_t = min(max(v_upper, e_b) - v, 0.0) / dt if v > max(v_upper, e_b) else 0.0
+                a_t = min(a_t, a_hi)
+                f_brake = max(0.0, f3 - f_res - m_in * a_t)
+            w_goal = w_ax * ratios[shift_target]
+            frac = min(dt / shift_left, 1.0)
+            w_e_new = w_e + (w_goal - w_e) * frac
+            w_e_new = max(w_e_new, P[P_W_IDLE])
+            shift_left -= dt
+            if shift_left <= 1e-9:
+                shift_left = 0.0
+                gear = shift_target
+        elif clutch == 0:
+            # clutch open (stopping): brakes only
+            f2 = 0.0
+            f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+            w_e_new = P[P_W_IDLE]
+        else:
+            w_in = w_ax * ratios[gear]
+            slipping = w_in < P[P_W_SLIP]
+            if slipping:
+                clutch = 1
+                w_e_new = P[P_W_SLIP]
+            else:
+                clutch = 2
+                w_e_new = w_in
+            # engine limits at the engine speed, minus aux and flywheel (I dw/dt)
+            k_fly = 0.0 if slipping else ia * ratios[gear] / r2
+            t_full = curve_torque(w_e_new, fl_w, fl_t)
+            t_drag = curve_torque(w_e_new, dr_w, dr_t)
+            t_aux = p_aux / max(w_e_new, 1.0)
+            t_fly_cmd = I_e * k_fly * a_cmd
+            w_in_eff = max(w_in, 1e-3)
+            _, t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
+                                                   awg, atg, atab)
+            t_e = t_in + t_aux + t_fly_cmd
+            f2 = f2_req
+            if t_e > t_full or t_e < t_drag:
+                t_lim = t_full if t_e > t_full else t_drag
+                # solve m_in a = F2(T_lim - T_aux - I k a) + F3 - F_res - F_brake (F_brake = 0)
+                a = a_cmd
+                for _it in range(3):
+                    t_c = t_lim - t_aux - I_e * k_fly * a
+                    f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+                                             atab)
+                    k_eq = I_e * k_fly * k_fly
+                    a_new = (f2 + I_e * k_fly * k_fly * a + f3 - f_res) / (m_in + k_eq)
+                    a = a_new
+                t_c = t_lim - t_aux - I_e * k_fly * a
+                f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+                                         atab)
+                if t_lim == t_full:
+                    limited = 1
+                else:
+                    # engine on its drag curve: coast, or brake for the rest
+                    a_coast = (f2 + f3 - f_res) / m_in
+                    if mode == MODE_BRAKE or a_coast > a_cmd and (
+                            v + a_coast * dt > v_upper + 1e-3 or want_brake):
+                        # brake so that the commanded deceleration is met
+                        a_goal = a_cmd
+                        if not want_brake and mode != MODE_BRAKE:
+                            a_goal = min(max((v_upper - v) / dt, a_cmd), a_coast)
+                        f_brake = max(0.0, f2 + f3 - f_res - m_in * a_goal)
+                        mode = MODE_BRAKE
+                    else:
+                        mode = MODE_COAST
+                _, t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
+                                                       awg, atg, atab)
+            # clutch disengage when stopping and the engine would fall below idle
+            if (mode == MODE_BRAKE or mode == MODE_COAST or a_cmd <= 0.0) and (
+                    v < P[P_STOP_CLUTCH_V] or gear == 0) and w_in < P[P_W_IDLE]:
+                clutch = 0
+                f2 = 0.0
+                t_in = 0.0
+                t_ax_in = 0.0
+                w_e_new = P[P_W_IDLE]
+                f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+        # traction limit of the drive axle
+        f2_lim = P[P_MU2] * n2
+        if f2 > f2_lim:
+            f2 = f2_lim
+            trac = 1
+            _, t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
+                                                   awg, atg, atab)
+        elif f2 < -f2_lim:
+            f2 = -f2_lim
+            trac = 1
+        if f3 >= f3_lim_trac * 0.999 and f3 > 0:
+            trac = 1
+
+        # ---------------------------------------------------------------- integrate
+        a = (f2 + f3 - f_res - f_brake) / m_in
+        v2 = v + a * dt
+        if v2 < 0.0:
+            if v <= 1e-9:
+                # at rest and unable to move off (grade, adhesion): the brakes hold the truck,
+                # which does no work; time goes on
+                v2 = 0.0
+                a = 0.0
+                f_brake = 0.0
+                f_res = f2 + f3
+                f_grade = f_res - f_aero - f_roll
+            else:
+                # the truck comes to rest within the step (brakes then hold it)
+                dt = -v / a
+                v2 = 0.0
+                a = (v2 - v) / dt
+                f_brake = max(0.0, f2 + f3 - f_res - m_in * a)
+        if v2 < 1e-3 and mode == MODE_BRAKE:
+            v2 = 0.0
+            a = (v2 - v) / dt
+            f_brake = max(0.0, f2 + f3 - f_res - m_in * a)
+        vbar = 0.5 * (v + v2)
+        ds = vbar * dt
+
+        # slip update (explicit, for the next step)
+        if slip_on:
+            e2 = linear_slip(f2, n2, P[P_CS2])
+            e3 = linear_slip(f3, n3, P[P_CS3])
+            e2 = min(max(e2, -0.5), 0.5)
+            e3 = min(max(e3, -0.5), 0.5)
+            vb_t2 = vbar / (1.0 - e2)
+            vb_t3 = vbar / (1.0 - e3)
+        else:
+            vb_t2 = vbar
+            vb_t3 = vbar
+        # powers over the step (at the step-mean speed)
+        w_wheel2 = vb_t2 / r2
+        w_axin = w_wheel2 * ia
+        p_w2 = f2 * vb_t2
+        if clutch == 0 or in_shift:
+            p_lax = 0.0
+            p_lgb = 0.0
+            p_clutch_in = 0.0
+            p_lcl = 0.0
+            w_in_m = w_axin * ratios[gear]
+        else:
+            p_lax = t_ax_in * w_axin - f2 * r2 * w_wheel2
+            w_in_m = w_axin * ratios[gear]
+            p_lgb = t_in * w_in_m - t_ax_in * w_axin
+            if clutch == 1:
+                w_e_new = P[P_W_SLIP]
+                if P[P_CLUTCH_LOSS] > 0:
+                    p_clutch_in = t_in * w_e_new
+                    p_lcl = p_clutch_in - t_in * w_in_m
+                else:
+                    p_clutch_in = t_in * w_in_m
+                    p_lcl = 0.0
+            else:
+                w_e_new = w_in_m
+                p_clutch_in = t_in * w_in_m
+                p_lcl = 0.0
+        w_bar_e = 0.5 * (w_e + w_e_new)
+        p_fly = 0.5 * I_e * (w_e_new * w_e_new - w_e * w_e) / dt
+        p_eng = p_clutch_in + p_aux + p_fly
+        t_e = p_eng / max(w_bar_e, 1.0)
+        # e-axle
+        p_w3 = f3 * vb_t3
+        if f3 >= 0:
+            p_shaft = p_w3 / P[P_EM_ETA_DRIVE]
+        else:
+            p_shaft = p_w3 * P[P_EM_ETA_DRIVE]
+        p_lem = p_shaft - p_w3
+        if p_shaft >= 0:
+            p_elec = p_shaft / P[P_EM_ETA_ELEC]
+        else:
+            p_elec = p_shaft * P[P_EM_ETA_ELEC]
+        w_m_bar = vb_t3 / r3 * P[P_EM_RATIO]
+        t_m = p_shaft / w_m_bar if w_m_bar > 1e-6 else 0.0
+        p_slip = f2 * (vb_t2 - vbar) + f3 * (vb_t3 - vbar)
+
+        t += dt
+        s_new = s + ds
+        if at_end:
+            s_new = s_end
+        row[O_T] = t
+        row[O_DT] = dt
+        row[O_S] = s_new
+        row[O_V] = v2
+        row[O_VT] = vt
+        row[O_A] = a
+        row[O_GRADE] = grade
+        row[O_Z] = interp1(s_new, sg, zg)
+        row[O_GEAR] = gear + 1 if clutch > 0 or in_shift else 0
+        row[O_CLUTCH] = clutch if not in_shift else 0
+        row[O_WE] = w_bar_e
+        row[O_TE] = t_e
+        row[O_PE] = p_eng
+        row[O_PAUX] = p_aux
+        row[O_PFLY] = p_fly
+        row[O_TEM] = t_m
+        row[O_PEM] = p_shaft
+        row[O_PEM_EL] = p_elec
+        row[O_PBRAKE] = f_brake * vbar
+        row[O_PAERO] = f_aero * vbar
+        row[O_PROLL] = f_roll * vbar
+        row[O_PGRADE] = f_grade * vbar
+        row[O_PKIN] = m_in * a * vbar
+        row[O_PLGB] = p_lgb
+        row[O_PLAX] = p_lax
+        row[O_PLEM] = p_lem
+        row[O_PLCL] = p_lcl
+        row[O_PSLIP] = p_slip
+        row[O_N1] = n1
+        row[O_N2] = n2
+        row[O_N3] = n3
+        row[O_E2] = e2
+        row[O_E3] = e3
+        row[O_TRAC] = trac
+        row[O_LIMITED] = 1.0 if (limited == 1 and v2 < vt - 0.3) else 0.0
+        row[O_MODE] = mode
+        row[O_F2] = f2
+        row[O_F3] = f3
+        k += 1
+        s = s_new
+        v = v2
+        w_e = w_e_new
+        a_prev = a
+        if v <= 0.0 and not in_shift:
+            clutch = 0
+            latched = False
+            braking = False
+        if s >= s_end - 1e-6 and v <= 0.05:
+            at_end = stand_left <= 0 and not (stop_g[sg.size - 1] > 0 and
+                                               stop_done < sg.size - 1)
+            if not at_end:
+                v = 0.0
+                s = s_end
+        if at_end and stop_g[sg.size - 1] > 0 and stop_done < sg.size - 1:
+            at_end = False
+            v = 0.0
+            s = s_end
+    return k

@@ -1,0 +1,133 @@
+"""Scenario files (TOML): a truck, a route, a driver, a strategy and options.
+
+Example::
+
+    [truck]
+    preset = "generic_40t"          # any preset; the other keys override its fields
+    trailer = { mass_kg = 30000, payload_kg = 22500 }
+
+    [route]
+    kind = "paper"                   # "paper" | "vdri" (more kinds will come: csv, gpx)
+    grade_limit = 0.03               # paper: ramp_length_m, flat_lengths_m, step_m too
+    # kind = "vdri"; path = "cycles/Regional_Delivery.vdri"   (relative to this file)
+
+    [driver]
+    cruise_speed_kmh = 80            # or cruise_speed_mps; other Driver fields as they are
+
+    [strategy]
+    name = "paper"                   # "none" | "paper"
+
+    [options]
+    dt_max_s = 0.5
+
+Every error names the file and the field.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hatsim.errors import HatsimInputError
+from hatsim.road import Route, paper_profile
+from hatsim.simulate import Driver, SimOptions, Strategy, strategy_by_name
+from hatsim.vehicle import Truck, build, preset
+
+TOP_KEYS = {"truck", "route", "driver", "strategy", "options", "name"}
+
+
+@dataclass
+class Scenario:
+    name: str
+    truck: Truck
+    route: Route
+    driver: Driver
+    strategy: Strategy
+    options: SimOptions
+    source: str
+
+
+def _route(spec: dict, base: Path, src: str) -> Route:
+    spec = dict(spec)
+    kind = spec.pop("kind", "paper")
+    if kind == "paper":
+        allowed = {"ramp_length_m", "flat_lengths_m", "grade_limit", "step_m",
+                   "speed_limit_kmh"}
+        bad = set(spec) - allowed
+        if bad:
+            raise HatsimInputError(f"route.{sorted(bad)[0]}: unknown field for kind 'paper' "
+                                   f"(allowed: {', '.join(sorted(allowed))})", source=src)
+        if "flat_lengths_m" in spec:
+            fl = spec["flat_lengths_m"]
+            if isinstance(fl, (int, float)):
+                fl = (fl, fl, fl)
+            spec["flat_lengths_m"] = tuple(float(x) for x in fl)
+        vl = spec.pop("speed_limit_kmh", None)
+        try:
+            return paper_profile(**spec, speed_limit_mps=None if vl is None else vl / 3.6)
+        except HatsimInputError as exc:
+            raise HatsimInputError(f"route.{exc}", source=src) from None
+        except TypeError as exc:
+            raise HatsimInputError(f"route: {exc}", source=src) from None
+    if kind == "vdri":
+        if "path" not in spec:
+            raise HatsimInputError("route.path is required for kind 'vdri'", source=src)
+        path = (base / spec.pop("path")).resolve()
+        if spec:
+            raise HatsimInputError(f"route.{sorted(spec)[0]}: unknown field for kind 'vdri'",
+                                   source=src)
+        from hatsim.io.vecto import read_vdri
+
+        return read_vdri(path)
+    raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', 'vdri'", source=src)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise HatsimInputError("scenario file not found", source=src)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise HatsimInputError(f"not valid TOML: {exc}", source=src) from None
+    except UnicodeDecodeError:
+        raise HatsimInputError("not a UTF-8 text file", source=src) from None
+    bad = set(data) - TOP_KEYS
+    if bad:
+        raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "
+                               f"{', '.join(sorted(TOP_KEYS))})", source=src)
+    tspec: dict[str, Any] = dict(data.get("truck", {}))
+    name = tspec.pop("preset", "generic_40t")
+    try:
+        truck = preset(name, **tspec)
+    except HatsimInputError as exc:
+        msg = str(exc).split(": ", 1)[-1] if str(exc).startswith("preset ") else str(exc)
+        raise HatsimInputError(f"truck.{msg}" if exc.field != "preset" else f"truck.{msg}",
+                               source=src) from None
+    route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
+    dspec = dict(data.get("driver", {}))
+    if "cruise_speed_kmh" in dspec:
+        v = dspec.pop("cruise_speed_kmh")
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            raise HatsimInputError(f"driver.cruise_speed_kmh = {v!r}: must be a number",
+                                   source=src)
+        dspec["cruise_speed_mps"] = v / 3.6
+        if not 0 < v <= 216:
+            raise HatsimInputError(f"driver.cruise_speed_kmh = {v!r}: outside the allowed "
+                                   "range (0, 216] km/h", source=src)
+    driver = build(Driver, dspec, source=src, prefix="driver")
+    options = build(SimOptions, data.get("options", {}), source=src, prefix="options")
+    sspec = data.get("strategy", {"name": "none"})
+    if isinstance(sspec, str):
+        sspec = {"name": sspec}
+    sname = sspec.get("name", "none")
+    try:
+        strategy = strategy_by_name(sname)
+    except HatsimInputError as exc:
+        raise HatsimInputError(f"strategy.name: {exc}", source=src) from None
+    return Scenario(name=data.get("name", path.stem), truck=truck, route=route, driver=driver,
+                    strategy=strategy, options=options, source=src)

@@ -1,0 +1,450 @@
+"""VECTO readers and the declaration-mode build, checked against VECTO-3.0.1-NOTES.md."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from hatsim.errors import HatsimInputError
+from hatsim.io import vecto
+from hatsim.io import vecto_declaration as decl
+from hatsim.road import Route
+from hatsim.vehicle import Truck
+
+JOB = "40t_Long_Haul_Truck"
+
+
+@pytest.fixture(scope="module")
+def paths(vecto_dir):
+    return dict(
+        truck=vecto_dir / "40t_truck",
+        job=vecto_dir / "40t_truck" / f"{JOB}.vecto",
+        decl=vecto_dir / "declaration",
+        cycle=vecto_dir / "cycles" / "Regional_Delivery.vdri",
+        vsum=vecto_dir / "results" / f"{JOB}_Regional_Delivery.vsum",
+        vmod=vecto_dir / "results" / f"{JOB}_Regional_Delivery_Reference Loading.vmod",
+    )
+
+
+@pytest.fixture(scope="module")
+def rd_runs(paths):
+    return {ld: vecto.load_vecto_job(paths["job"], paths["decl"], None, ld,
+                                     cycle_path=paths["cycle"])
+            for ld in ("empty", "reference", "full")}
+
+
+@pytest.fixture(scope="module")
+def lh_runs(paths):
+    return {ld: vecto.load_vecto_job(paths["job"], paths["decl"], "LongHaul", ld)
+            for ld in ("empty", "reference", "full")}
+
+
+@pytest.fixture(scope="module")
+def rd_ref(rd_runs):
+    return rd_runs["reference"]
+
+
+# ------------------------------------------------------------------------------------------
+# readers on the real files
+# ------------------------------------------------------------------------------------------
+
+def test_read_vfld(paths):
+    f = vecto.read_vfld(paths["truck"] / f"{JOB}.vfld")
+    assert f.speed_rpm.size == 10
+    assert (f.speed_rpm[0], f.full_load_nm[0], f.drag_nm[0]) == (560, 1180, -149)
+    assert (f.speed_rpm[-1], f.full_load_nm[-1], f.drag_nm[-1]) == (2100, 1100, -320)
+    assert f.pt1_s is not None and f.pt1_s[-1] == 0.25
+
+
+def test_read_vmap(paths):
+    m = vecto.read_vmap(paths["truck"] / f"{JOB}.vmap")
+    assert m.speed_rpm.size == 112
+    assert m.as_rows()[0] == (560.0, -149.0, 0.0)
+    assert m.as_rows()[-1] == (2100.0, 1100.0, 50653.0)
+
+
+@pytest.mark.parametrize("name, rows, first, last", [
+    ("Axle 40t Truck.vtlm", 492, (0, -5000, 115), (2100, 35000, 565)),
+    ("Indirect Gear.vtlm", 192, (0, -350, 12.06), (2100, -1000, 35.686)),
+    ("Direct Gear.vtlm", 192, (0, -350, 6.81), (2100, -1000, 20.686)),
+])
+def test_read_vtlm(paths, name, rows, first, last):
+    m = vecto.read_vtlm(paths["truck"] / name)
+    assert m.input_speed_rpm.size == rows
+    assert m.as_rows()[0] == pytest.approx(first)
+    assert m.as_rows()[-1] == pytest.approx(last)
+
+
+def test_read_vrlm(paths):
+    r = vecto.read_vrlm(paths["truck"] / "Retarder.vrlm")
+    assert r.speed_rpm.size == 24
+    assert (r.speed_rpm[0], r.loss_torque_nm[0]) == (0, 10)
+    assert r.speed_rpm[-1] == 2300
+
+
+def test_read_vacc_by_position(paths):
+    a = vecto.read_vacc(paths["decl"] / "VACC" / "Truck.vacc")
+    np.testing.assert_allclose(a.speed_mps * 3.6, [0, 25, 50, 60, 120])
+    np.testing.assert_allclose(a.a_max_mps2, [1, 1, 0.642857143, 0.5, 0.5])
+    np.testing.assert_allclose(a.a_min_mps2, [-1, -1, -1, -0.5, -0.5])
+    amax, amin = a.at(np.array([55 / 3.6]))
+    assert amin[0] == pytest.approx(-0.75) and amax[0] == pytest.approx(0.5714286)
+
+
+def test_read_json_components(paths):
+    job = vecto.read_job(paths["job"])
+    assert job.vehicle_file.name == f"{JOB}.vveh"
+    assert job.cycles == ("Long Haul", "Regional Delivery")
+    assert [a.id for a in job.aux] == ["FAN", "STP", "AC", "ES", "PS"]
+    veh = vecto.read_vveh(job.vehicle_file)
+    assert (veh.category, veh.axle_configuration, veh.curb_mass_kg, veh.gvw_kg) == (
+        "Tractor", "4x2", 7100, 40000)
+    assert veh.cda_m2 == 6.2985 and veh.axles[1].twin_tyres and veh.axles[1].rrc_iso == 0.0065
+    eng = vecto.read_veng(job.engine_file)
+    assert eng.displacement_l == pytest.approx(12.73) and eng.idle_speed_rpm == 560
+    gbx = vecto.read_vgbx(job.gearbox_file)
+    assert gbx.axle.ratio == 2.59 and gbx.axle.loss_map_file.name == "Axle 40t Truck.vtlm"
+    assert [g.ratio for g in gbx.gears] == [14.93, 11.64, 9.02, 7.04, 5.64, 4.4, 3.39, 2.65,
+                                            2.05, 1.6, 1.28, 1.0]
+    assert gbx.gears[-1].loss_map_file.name == "Direct Gear.vtlm"
+
+
+def test_read_vsum_and_row(paths):
+    df = vecto.read_vsum(paths["vsum"])
+    assert len(df) == 3
+    assert list(df["Loading [kg]"]) == [0, 12900, 25400]
+    ref = vecto.vsum_row(df, "reference")
+    assert ref["FC-Map [g/km]"] == pytest.approx(299.4737)
+    assert ref["Cycle [-]"] == "Regional_Delivery.vdri"
+    assert np.isnan(ref["FC-AUXc [g/h]"])                       # "-" in the file
+    assert vecto.vsum_row(df, "empty")["FC-Map [g/km]"] == pytest.approx(219.7443)
+    assert vecto.vsum_row(df, 25400, cycle="Regional_Delivery")["FC-Map [g/km]"] == \
+        pytest.approx(378.3818)
+    with pytest.raises(HatsimInputError, match="loading"):
+        vecto.vsum_row(df, "half")
+
+
+def test_read_vmod(paths):
+    m = vecto.read_vmod(paths["vmod"])
+    assert len(m) == 1571
+    assert m["time [s]"].iloc[0] == 1.5 and m["Paux [kW]"].iloc[0] == pytest.approx(5.105143)
+    assert m["dist [m]"].iloc[-1] == pytest.approx(25828.154, abs=1e-3)
+
+
+# ------------------------------------------------------------------------------------------
+# cycle -> Route
+# ------------------------------------------------------------------------------------------
+
+def test_read_vdri_regional_delivery(paths):
+    c = vecto.read_cycle(paths["cycle"])
+    r = c.route
+    assert isinstance(r, Route) and r.name == "RegionalDelivery" and c.mission == r.name
+    assert r.length_m == 25836 and r.distance_m.size == 25837
+    assert [(s.distance_m, s.duration_s) for s in c.stops] == [
+        (0, 2), (504, 25), (2052, 30), (9072, 30), (9252, 25), (25836, 2)]
+    assert sum(s.duration_s for s in c.stops) == 114
+    np.testing.assert_array_equal(np.flatnonzero(r.stop_s), [0, 504, 2052, 9072, 9252, 25836])
+    assert r.grade.min() * 100 == pytest.approx(-5.2576, abs=1e-4)
+    assert r.grade.max() * 100 == pytest.approx(5.5948, abs=1e-4)
+    # first row s=0, v=0, stop 2 s: stand, then the next row's 45 km/h
+    assert r.speed_limit_mps[0] * 3.6 == pytest.approx(45)
+    assert c.stops[0].speed_after_mps * 3.6 == pytest.approx(45)
+    # stop at 504 m: approach under 14.3 km/h, after the stop 37 km/h
+    assert r.speed_limit_mps[503] * 3.6 == pytest.approx(14.3)
+    assert r.speed_limit_mps[504] * 3.6 == pytest.approx(37)
+    assert c.speed_kmh[504] == 0                          # the raw column is kept
+    # last row: stop 2 s, v = 0
+    assert r.speed_limit_mps[-1] == 0 and r.stop_s[-1] == 2
+    # elevation as VECTO builds it (notes §1.7)
+    dz = np.diff(r.elevation_m)
+    np.testing.assert_allclose(dz, np.diff(r.distance_m) * c.grade_pct[:-1] / 100, atol=1e-12)
+    assert r.elevation_m[0] == 0
+
+
+def test_read_vdri_compress_keeps_profile(paths):
+    full = vecto.read_vdri(paths["cycle"])
+    small = vecto.read_vdri(paths["cycle"], compress=True)
+    assert small.distance_m.size < full.distance_m.size / 5
+    np.testing.assert_allclose(small.elevation_at(full.distance_m), full.elevation_m, atol=1e-9)
+    i = np.searchsorted(small.distance_m, full.distance_m, side="right") - 1
+    np.testing.assert_array_equal(small.speed_limit_mps[i], full.speed_limit_mps)
+    assert small.stop_s.sum() == full.stop_s.sum() == 114
+
+
+@pytest.mark.parametrize("name, mission", [
+    ("Regional_Delivery.vdri", "RegionalDelivery"), ("Long_Haul", "LongHaul"),
+    ("Urban_Delivery.vdri", "UrbanDelivery"), ("Municipal_Utility", "MunicipalUtility"),
+    ("Construction.vdri", "Construction"), ("my_test cycle.vdri", "MyTestCycle"),
+])
+def test_mission_from_cycle_name(name, mission):
+    assert vecto.mission_from_cycle_name(name) == mission
+
+
+# ------------------------------------------------------------------------------------------
+# declaration values (notes §1-§5)
+# ------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("mission, loading, kg, mass, rrc", [
+    ("LH", "empty", 0, 14600, 0.006421), ("LH", "reference", 19300, 33900, 0.005903),
+    ("LH", "full", 25400, 40000, 0.005806), ("RD", "empty", 0, 14600, 0.006407),
+    ("RD", "reference", 12900, 27500, 0.006014), ("RD", "full", 25400, 40000, 0.005793),
+])
+def test_masses_and_rrc(rd_runs, lh_runs, mission, loading, kg, mass, rrc):
+    j = (lh_runs if mission == "LH" else rd_runs)[loading]
+    assert j.loading_kg == kg and j.total_mass_kg == mass
+    assert j.truck.mass_kg == mass
+    assert j.truck.tractor.mass_kg == 7100
+    assert j.truck.trailer.mass_kg == 7500 + kg and j.truck.trailer.payload_kg == kg
+    assert j.rrc_total == pytest.approx(rrc, abs=5e-7)
+    t = j.truck
+    s = j.group_load_shares
+    total = s[0] * t.tyres_front.rr_a + s[1] * t.tyres_drive.rr_a + s[2] * t.tyres_trailer.rr_a
+    assert total == pytest.approx(j.rrc_total, rel=1e-12)
+    assert t.tyres_front.rr_b == t.tyres_drive.rr_b == t.tyres_trailer.rr_b == 0
+
+
+def test_segment_axle_shares(rd_ref, lh_runs):
+    assert rd_ref.hdv_class == "5"
+    assert rd_ref.axle_load_shares == pytest.approx((0.25, 0.25, 1 / 6, 1 / 6, 1 / 6))
+    assert lh_runs["full"].group_load_shares == pytest.approx((0.20, 0.25, 0.55))
+
+
+def test_uniform_rrc_option(paths, rd_ref):
+    j = vecto.load_vecto_job(paths["job"], paths["decl"], "RegionalDelivery",
+                             rrc_per_axle=False)
+    t = j.truck
+    assert t.tyres_front.rr_a == t.tyres_drive.rr_a == t.tyres_trailer.rr_a == j.rrc_total
+    assert j.rrc_total == rd_ref.rrc_total and j.loading == "reference"
+
+
+def test_wheels_radius_reduced_mass(rd_ref):
+    t = rd_ref.truck
+    assert rd_ref.dynamic_radius_m == pytest.approx(0.4882675, abs=1e-7)
+    assert (t.tyres_front.wheels, t.tyres_drive.wheels, t.tyres_trailer.wheels) == (2, 4, 6)
+    assert (t.tyres_front.wheel_inertia_kgm2, t.tyres_drive.wheel_inertia_kgm2,
+            t.tyres_trailer.wheel_inertia_kgm2) == (14.9, 14.9, 19.2)
+    assert rd_ref.reduced_wheel_mass_kg == pytest.approx(858.2, abs=0.05)
+    assert t.wheel_reduced_mass_kg == pytest.approx(858.2, abs=0.05)
+    assert t.tyres_trailer.rolling_radius_m == pytest.approx(0.4882675, abs=1e-7)
+
+
+def test_crosswind_cda(rd_ref):
+    tab = dict((round(v * 3.6), c) for v, c in rd_ref.cda_table)
+    expected = {0: 7.9552, 60: 7.9552, 65: 7.7829, 70: 7.6342, 75: 7.5057, 80: 7.3945,
+                85: 7.2978, 90: 7.2134, 95: 7.1393, 100: 7.0740}
+    assert set(tab) == set(expected)
+    for k, v in expected.items():
+        assert tab[k] == pytest.approx(v, abs=6e-5), k
+    assert rd_ref.truck.aero.cda_table == rd_ref.cda_table
+    assert rd_ref.truck.aero.air_density_kg_m3 == 1.188 == rd_ref.air_density
+
+
+def test_aux_power(rd_ref, lh_runs):
+    assert rd_ref.aux_power_w == pytest.approx(5105.14, abs=0.01)
+    assert rd_ref.truck.engine.aux_power_w == rd_ref.aux_power_w
+    assert rd_ref.aux_breakdown_w == pytest.approx(
+        {"FAN": 1200, "STP": 378, "AC": 200, "ES": 1507.142857, "PS": 1820})
+    lh = lh_runs["reference"]
+    assert lh.aux_power_w == pytest.approx(4893.43, abs=0.01)
+    assert lh.aux_breakdown_w == pytest.approx(
+        {"FAN": 1000, "STP": 432, "AC": 350, "ES": 1771.428571, "PS": 1340})
+
+
+def test_whtc(rd_ref, lh_runs):
+    assert rd_ref.whtc_factor == pytest.approx(1.0025, abs=1e-9)
+    assert lh_runs["reference"].whtc_factor == pytest.approx(1.0145, abs=1e-9)
+    assert rd_ref.whtc_factor_as_released == pytest.approx(0.9999, abs=1e-9)
+    assert lh_runs["reference"].whtc_factor_as_released == pytest.approx(0.9999, abs=1e-9)
+    assert rd_ref.whtc_weights == pytest.approx({"Urban": 0.17, "Rural": 0.30, "Motorway": 0.53})
+    e = rd_ref.truck.engine
+    assert (e.whtc_urban, e.whtc_rural, e.whtc_motorway) == (0.97, 0.99, 1.02)
+
+
+def test_engine(rd_ref):
+    e = rd_ref.truck.engine
+    assert rd_ref.engine_inertia_kgm2 == pytest.approx(5.1471, abs=1e-9)
+    assert e.inertia_kgm2 == pytest.approx(5.1471, abs=1e-9)
+    assert e.idle_speed_rpm == 560 and e.max_speed_rpm == 2100
+    assert e.full_load[3] == (1000, 2300) and e.drag[-1] == (2100, -320)
+    assert len(e.fuel_map) == 112
+    assert rd_ref.rated_speed_rpm == pytest.approx(1736.5, abs=0.05)
+    assert rd_ref.max_power_w == pytest.approx(350.5e3, abs=50)
+    assert rd_ref.max_torque_nm == 2300
+    assert rd_ref.n95h_rpm == pytest.approx(1857.5, abs=0.05)
+    assert rd_ref.n_lo_rpm == pytest.approx(900.0, abs=0.05)
+    assert rd_ref.n_pref_rpm == pytest.approx(1248.0, abs=0.05)
+    assert rd_ref.emergency_upshift_rpm == pytest.approx(1971.8, abs=0.05)
+    assert rd_ref.clutch_slip_speed_rpm == pytest.approx(595.3, abs=0.05)
+    np.testing.assert_allclose(rd_ref.shift_polygon_down,
+                               [(560, 0), (560, 811.1), (1074.0, 2300)], atol=0.05)
+    np.testing.assert_allclose(rd_ref.shift_polygon_up,
+                               [(1248.0, 0), (1248.0, 1219.6), (1857.5, 2300)], atol=0.05)
+    assert rd_ref.pt1_table[1] == (800, 0.47)
+
+
+def test_driveline_and_rest(rd_ref):
+    t = rd_ref.truck
+    assert isinstance(t, Truck) and t.eaxle.enabled is False
+    d = t.driveline
+    assert [g.ratio for g in d.gears][:2] == [14.93, 11.64] and len(d.gears) == 12
+    assert d.gears[0].loss_map[0] == (0, -350, 12.06)
+    assert d.gears[-1].loss_map[0] == (0, -350, 6.81)
+    assert d.axle_ratio == 2.59 and len(d.axle_loss_map) == 492
+    assert d.shift_interruption_s == 1.0 and d.min_shift_interval_s == 4.0
+    assert d.torque_reserve == 0.2
+    assert t.gravity_mps2 == 9.81
+    assert rd_ref.fuel_density_kg_per_l == 0.832 and rd_ref.co2_per_kg_fuel == 3.16
+    assert rd_ref.retarder is None
+    np.testing.assert_allclose(rd_ref.accel_table.speed_mps * 3.6, [0, 25, 50, 60, 120])
+    assert rd_ref.route is not None and rd_ref.route.length_m == 25836
+    assert rd_ref.vsum_key == vecto.VsumKey(f"{JOB}.vecto", "Regional_Delivery.vdri", 14600,
+                                            12900, "reference")
+
+
+def test_vsum_key_finds_row(paths, rd_runs):
+    df = vecto.read_vsum(paths["vsum"])
+    for ld, j in rd_runs.items():
+        row = vecto.vsum_row(df, ld, cycle=j.vsum_key.cycle)
+        assert row["Loading [kg]"] == j.vsum_key.loading_kg
+        assert row["Mass [kg]"] == j.vsum_key.mass_kg
+
+
+def test_custom_loading_and_runs(paths):
+    j = vecto.load_vecto_job(paths["job"], paths["decl"], "Regional Delivery", loading_kg=5000)
+    assert j.loading == "custom" and j.total_mass_kg == 19600
+    runs = vecto.load_vecto_runs(paths["job"], paths["decl"])
+    assert [(r.mission, r.loading) for r in runs] == [
+        (m, ld) for m in ("LongHaul", "RegionalDelivery") for ld in ("empty", "reference", "full")]
+
+
+def test_declaration_helpers():
+    assert decl.canonical_mission("rd") == "RegionalDelivery"
+    assert decl.canonical_mission("Long haul") == "LongHaul"
+    assert decl.canonical_mission("Moon") is None
+
+
+# ------------------------------------------------------------------------------------------
+# errors
+# ------------------------------------------------------------------------------------------
+
+@pytest.fixture
+def truck_copy(paths, tmp_path):
+    dst = tmp_path / "truck"
+    shutil.copytree(paths["truck"], dst)
+    return dst
+
+
+def _edit_json(path, fn):
+    doc = json.loads(path.read_text(encoding="utf-8-sig"))
+    fn(doc)
+    path.write_text(json.dumps(doc), encoding="utf-8-sig")
+
+
+@pytest.mark.parametrize("name, what", [(f"{JOB}.vfld", "FullLoadCurve"),
+                                        (f"{JOB}.vveh", "VehicleFile"),
+                                        ("Indirect Gear.vtlm", "Gears[1].LossMap")])
+def test_missing_referenced_file(paths, truck_copy, name, what):
+    (truck_copy / name).unlink()
+    job = truck_copy / f"{JOB}.vecto"
+    with pytest.raises(HatsimInputError) as e:
+        vecto.load_vecto_job(job, paths["decl"], "RegionalDelivery", "reference")
+    msg = str(e.value)
+    assert str(job) in msg and name in msg and what in msg and "not found" in msg
+
+
+def test_unknown_file_version(paths, truck_copy):
+    veh = truck_copy / f"{JOB}.vveh"
+    _edit_json(veh, lambda d: d["Header"].update(FileVersion=99))
+    with pytest.raises(HatsimInputError, match="FileVersion = 99") as e:
+        vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD")
+    assert str(veh) in str(e.value)
+    with pytest.raises(HatsimInputError, match="FileVersion") as e:
+        vecto.read_vveh(veh)
+    assert e.value.source == str(veh)
+
+
+def test_missing_json_field(truck_copy):
+    eng = truck_copy / f"{JOB}.veng"
+    _edit_json(eng, lambda d: d["Body"].pop("IdlingSpeed"))
+    with pytest.raises(HatsimInputError, match="IdlingSpeed") as e:
+        vecto.read_veng(eng)
+    assert e.value.source == str(eng)
+
+
+def test_non_numeric_cell(paths, truck_copy):
+    p = truck_copy / f"{JOB}.vmap"
+    lines = p.read_text(encoding="utf-8-sig").splitlines()
+    lines[3] = "560,abc,5295"
+    p.write_text("\n".join(lines) + "\n", encoding="utf-8-sig")
+    with pytest.raises(HatsimInputError) as e:
+        vecto.read_vmap(p)
+    msg = str(e.value)
+    assert str(p) in msg and "line 4" in msg and "torque" in msg and "'abc'" in msg
+    with pytest.raises(HatsimInputError, match="line 4"):
+        vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD")
+
+
+def test_unknown_mission_and_bad_loading(paths):
+    with pytest.raises(HatsimInputError, match="UrbanDelivery.*allowed: LongHaul, "
+                                               "RegionalDelivery") as e:
+        vecto.load_vecto_job(paths["job"], paths["decl"], "UrbanDelivery", "reference")
+    assert str(paths["job"]) in str(e.value)
+    with pytest.raises(HatsimInputError, match="loading 'half'") as e:
+        vecto.load_vecto_job(paths["job"], paths["decl"], "RegionalDelivery", "half")
+    assert str(paths["job"]) in str(e.value)
+    with pytest.raises(HatsimInputError, match="loading_kg"):
+        vecto.load_vecto_job(paths["job"], paths["decl"], "RD", loading_kg=30000)
+    with pytest.raises(HatsimInputError, match="not both"):
+        vecto.load_vecto_job(paths["job"], paths["decl"], "RD", "full", loading_kg=1000)
+    with pytest.raises(HatsimInputError, match="mission"):
+        vecto.load_vecto_job(paths["job"], paths["decl"])
+
+
+def test_bad_aux_technology(paths, truck_copy):
+    job = truck_copy / f"{JOB}.vecto"
+    _edit_json(job, lambda d: d["Body"]["Aux"][0].update(Technology="Jet engine"))
+    with pytest.raises(HatsimInputError, match="FAN.*Jet engine") as e:
+        vecto.load_vecto_job(job, paths["decl"], "RD")
+    assert str(job) in str(e.value)
+
+
+def test_missing_declaration_table(paths, tmp_path):
+    d = tmp_path / "decl"
+    shutil.copytree(paths["decl"], d)
+    (d / "Wheels.csv").unlink()
+    with pytest.raises(HatsimInputError, match="Wheels.csv"):
+        vecto.load_vecto_job(paths["job"], d, "RD")
+
+
+@pytest.mark.parametrize("text, match", [
+    ("<s>,<v>,<grad>\n0,0,0\n1,10,0\n", "<stop>"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n1,x,0,0\n", "line 3, column <v>: 'x'"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,10,0,0\n5,10,0,0\n", "line 4, column <s>"),
+    ("<t>,<v>\n0,0\n1,10\n", "time-based"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,0,0,0\n9,10,0,0\n", "line 3: target speed 0"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,10,40,0\n", "grade"),
+])
+def test_vdri_errors(tmp_path, text, match):
+    p = tmp_path / "Bad_Cycle.vdri"
+    p.write_text(text)
+    with pytest.raises(HatsimInputError, match=match) as e:
+        vecto.read_vdri(p)
+    assert str(p) in str(e.value)
+
+
+def test_vsum_missing_column(tmp_path):
+    p = tmp_path / "x.vsum"
+    p.write_text("Job [-],Cycle [-],Loading [kg]\n1,a.vdri,0\n", encoding="utf-8-sig")
+    with pytest.raises(HatsimInputError, match="missing column") as e:
+        vecto.read_vsum(p)
+    assert str(p) in str(e.value)
+
+
+def test_csv_too_few_columns(tmp_path):
+    p = tmp_path / "x.vtlm"
+    p.write_text("a,b,c\n" + "0,1\n" * 4)
+    with pytest.raises(HatsimInputError, match="line 2: 2 columns"):
+        vecto.read_vtlm(p)

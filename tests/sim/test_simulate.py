@@ -1,0 +1,214 @@
+"""Time-domain simulation: steady state against the paper's model, energy balance,
+convergence, launches and shifting, axle loads, stops, traction limits and bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hatsim import HatsimInputError, Route, paper_profile, preset
+from hatsim.quasistatic import run_quasistatic
+from hatsim.simulate import Driver, SimOptions, simulate
+
+G = 9.81
+MODERN_TYRES = dict(tyres_front=dict(rr_a=0.0055, rr_b=0.0),
+                    tyres_drive=dict(rr_a=0.0065, rr_b=0.0),
+                    tyres_trailer=dict(rr_a=0.00555, rr_b=0.0))
+PAPER_SWITCHES = dict(rotating_inertia=False, driveline_losses="paper", tyre_slip=False)
+
+
+def flat(length_m=3000.0, **kw):
+    s = np.array([0.0, length_m])
+    return Route(s, np.zeros(2), np.zeros(2), **kw)
+
+
+def ramp(grade, length_m=3000.0):
+    s = np.linspace(0, length_m, 3)
+    return Route.from_grade(s, np.full(3, grade))
+
+
+def strong_cob2021():
+    """The paper's truck with an engine strong enough for its f = 0.048 at 80 km/h."""
+    t = preset("cob2021")
+    fl = [(n, 3.0 * T) for n, T in t.engine.full_load]
+    return preset("cob2021", engine=dict(full_load=fl))
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    truck = strong_cob2021()
+    route = paper_profile(flat_lengths_m=(3000.0, 2000.0, 2000.0))
+    res = simulate(truck, route, "paper", Driver(cruise_speed_mps=80 / 3.6),
+                   SimOptions(**PAPER_SWITCHES))
+    qs = run_quasistatic(truck, route, 80 / 3.6)
+    return truck, route, res, qs
+
+
+def test_steady_state_matches_quasistatic_within_1pct(paper_run):
+    truck, route, res, qs = paper_run
+    df = res.df
+    s_mid = df["distance_m"] - 0.5 * df["speed_mps"] * df["dt_s"]   # the step's midpoint
+    p_qs = np.interp(s_mid, qs.series["distance_m"], qs.series["em_shaft_power_w"])
+    steady = (np.abs(df["speed_mps"] - 80 / 3.6) < 0.01) & (df["distance_m"] > 3000)
+    big = np.abs(p_qs) > 0.1 * np.max(np.abs(p_qs))      # away from the transitions
+    sel = steady & big
+    assert sel.sum() > 1000
+    rel = np.abs(df["em_power_w"][sel] - p_qs[sel]) / np.abs(p_qs[sel])
+    assert rel.max() < 0.01
+    assert df["em_power_w"][steady].max() / 1e3 == pytest.approx(qs.kpis["peak_em_power_kw"],
+                                                                  rel=0.01)
+    # on the flats after the launch the motor gives nothing (Eqs. 16, 18, 20)
+    flat2 = steady & (np.abs(df["grade"]) < 1e-12)
+    assert np.abs(df["em_power_w"][flat2]).max() < 0.01 * qs.kpis["peak_em_power_kw"] * 1e3
+
+
+def _independent_balance(res):
+    """Sources minus sinks with kinetic and potential energy from the states themselves."""
+    df, truck = res.df, res.truck
+    dt = df["dt_s"].to_numpy()
+    e = lambda c: float(np.sum(df[c].to_numpy() * dt))  # noqa: E731
+    m = truck.mass_kg
+    m_red = truck.wheel_reduced_mass_kg if res.options.rotating_inertia else 0.0
+    v0, v1 = 0.0, float(df["speed_mps"].iloc[-1])
+    d_kin = 0.5 * (m + m_red) * (v1 ** 2 - v0 ** 2)
+    z0 = float(res.route.elevation_at(res.route.distance_m[0]))
+    z1 = float(res.route.elevation_at(df["distance_m"].iloc[-1]))
+    d_pot = m * truck.gravity_mps2 * (z1 - z0)
+    src = e("engine_power_w") + e("em_power_w")
+    sinks = (d_kin + d_pot + e("engine_inertia_power_w") + e("aero_power_w")
+             + e("rolling_power_w") + e("brake_power_w") + e("gearbox_loss_w")
+             + e("axle_loss_w") + e("eaxle_loss_w") + e("clutch_loss_w") + e("slip_loss_w")
+             + e("aux_power_w"))
+    scale = float(np.sum(np.maximum(df["engine_power_w"], 0) * dt)
+                  + np.sum(np.abs(df["em_power_w"]) * dt))
+    return (src - sinks) / scale
+
+
+def test_energy_balance_closes_paper_profile(paper_run):
+    res = paper_run[2]
+    assert abs(_independent_balance(res)) < 1e-3
+    assert abs(res.kpis["energy_balance_residual"]) < 1e-9
+
+
+def test_energy_balance_closes_with_all_losses_and_stops():
+    truck = preset("generic_40t")
+    s = np.linspace(0, 6000, 61)
+    grade = 0.02 * np.sin(s / 900.0)
+    stop = np.zeros_like(s)
+    stop[30] = 20.0
+    vl = np.full_like(s, 80 / 3.6)
+    vl[40:] = 50 / 3.6
+    route = Route.from_grade(s, grade, speed_limit_mps=vl, stop_s=stop)
+    res = simulate(truck, route, "paper", Driver(cruise_speed_mps=80 / 3.6))
+    assert res.kpis["completed"]
+    assert abs(_independent_balance(res)) < 1e-3
+    assert res.kpis["brake_energy_kwh"] > 0
+    # the stop was served: about 20 s standing at 3000 m
+    df = res.df
+    standing = df["driver_mode"].to_numpy() == 0
+    at = np.abs(df["distance_m"].to_numpy() - 3000.0) < 0.5
+    assert np.sum(df["dt_s"].to_numpy()[standing & at]) == pytest.approx(20.0, abs=0.6)
+
+
+def test_halving_time_step_changes_trip_energy_less_than_half_percent():
+    truck = preset("generic_40t")
+    route = paper_profile()
+    e = []
+    for dt, ds in ((0.5, 2.0), (0.25, 1.0)):
+        r = simulate(truck, route, "paper", options=SimOptions(dt_max_s=dt, ds_max_m=ds))
+        e.append(r.kpis["engine_energy_pos_kwh"] + r.kpis["em_energy_pos_kwh"])
+    assert abs(e[1] / e[0] - 1) < 0.005
+
+
+def _launch(grade, target_kmh=80.0):
+    truck = preset("generic_40t")
+    route = ramp(grade, 4000.0)
+    res = simulate(truck, route, "none", Driver(cruise_speed_mps=target_kmh / 3.6))
+    return res
+
+
+def _assert_no_hunting(df, min_gap_s=2.0):
+    g = df["gear"].to_numpy()
+    t = df["time_s"].to_numpy()
+    moving = g > 0
+    gm, tm = g[moving], t[moving]
+    ch = np.flatnonzero(np.diff(gm) != 0)
+    # no shift back within min_gap_s of the previous one (up-down-up hunting)
+    for a, b in zip(ch, ch[1:]):
+        d1 = np.sign(gm[a + 1] - gm[a])
+        d2 = np.sign(gm[b + 1] - gm[b])
+        if d1 != d2:
+            assert tm[b] - tm[a] >= min_gap_s
+
+
+def test_launch_flat_plausible_and_upshifts_only():
+    res = _launch(0.0)
+    df = res.df
+    t80 = df["time_s"][df["speed_mps"] >= 79.5 / 3.6].iloc[0]
+    assert 35 < t80 < 90          # a 40 t truck: about 50-60 s to 80 km/h
+    g = df["gear"].to_numpy()
+    gm = g[g > 0]
+    assert gm[0] <= 6 and gm.max() == 12
+    assert np.all(np.diff(gm[: np.argmax(gm)]) >= 0)      # only upshifts while accelerating
+    _assert_no_hunting(df)
+    assert res.kpis["time_traction_limited_s"] == 0
+
+
+def test_launch_on_3pct_slows_down_and_says_so():
+    res = _launch(0.03)
+    df = res.df
+    assert res.kpis["completed"]
+    t60 = df["time_s"][df["speed_mps"] >= 59.5 / 3.6]
+    assert len(t60) and 40 < t60.iloc[0] < 200
+    # 40 t at 3 % and 80 km/h needs ~375 kW at the wheels: more than the 350 kW engine
+    assert df["speed_mps"].max() < 80 / 3.6
+    assert res.kpis["time_speed_not_held_s"] > 10
+    _assert_no_hunting(df)
+
+
+def test_axle_loads_static_sum_and_rearward_transfer_on_climb():
+    truck = preset("generic_40t")
+    res_flat = simulate(truck, flat(2000.0), "none", Driver(cruise_speed_mps=60 / 3.6))
+    res_up = simulate(truck, ramp(0.04, 2000.0), "none", Driver(cruise_speed_mps=60 / 3.6))
+    df = res_flat.df
+    stand = df["driver_mode"] == 0
+    w = truck.mass_kg * G
+    if stand.any():
+        tot = (df["n1_n"] + df["n2_n"] + df["n3_n"])[stand]
+        assert np.allclose(tot, w, rtol=1e-9)
+    tot = df["n1_n"] + df["n2_n"] + df["n3_n"]
+    assert np.allclose(tot, w, rtol=1e-9)       # flat: vertical balance in every step
+    up = res_up.df
+    tot_up = up["n1_n"] + up["n2_n"] + up["n3_n"]
+    assert np.allclose(tot_up, w * math.cos(math.atan(0.04)), rtol=1e-9)
+    # same speed, climbing vs flat: the front axle unloads, the rear takes it
+    sel_f = (np.abs(df["speed_mps"] - 30 / 3.6) < 1) & (np.abs(df["accel_mps2"]) < 1e-6)
+    sel_u = (np.abs(up["speed_mps"] - 30 / 3.6) < 1)
+    if sel_f.any() and sel_u.any():
+        assert up["n1_n"][sel_u].mean() < df["n1_n"][sel_f].mean()
+
+
+def test_traction_limit_on_ice():
+    truck = preset("generic_40t", tyres_drive=dict(mu_peak=0.1))
+    res = simulate(truck, ramp(0.05, 1500.0), "none", Driver(cruise_speed_mps=50 / 3.6))
+    assert res.kpis["time_traction_limited_s"] > 0
+    df = res.df
+    assert np.all(df["tractor_force_n"] <= 0.1 * df["n2_n"] + 1e-6)
+
+
+def test_unclimbable_grade_does_not_crash():
+    truck = preset("generic_40t", tyres_drive=dict(mu_peak=0.15))
+    res = simulate(truck, ramp(0.25, 500.0), "none", Driver(cruise_speed_mps=30 / 3.6))
+    assert not res.kpis["completed"]
+    assert res.kpis["time_speed_not_held_s"] > 0 or res.kpis["time_traction_limited_s"] > 0
+
+
+def test_bad_options_and_driver_name_field():
+    with pytest.raises(HatsimInputError, match=r"dt_max_s = -1.0"):
+        simulate(preset("generic_40t"), flat(), "none", options={"dt_max_s": -1.0})
+    with pytest.raises(HatsimInputError, match=r"cruise_speed_mps = 0.0"):
+        simulate(preset("generic_40t"), flat(), "none", driver={"cruise_speed_mps": 0.0})
+    with pytest.raises(HatsimInputError, match="unknown strategy 'ecms2'"):
+        simulate(preset("generic_40t"), flat(), "ecms2")
