@@ -466,13 +466,15 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         # look-ahead coasting latch
         if latched and s >= lat_s - 1e-6:
             latched = False
-        if (not latched) and P[P_LAC_ON] > 0 and v >= P[P_LAC_VMIN] and v > e_c + 1e-3:
+        if (not latched) and P[P_LAC_ON] > 0 and v >= P[P_LAC_VMIN] and v > e_c + 1e-3 \
+                and e_c < vt - 1e-6:
             j = bind[min(i + 1, sg.size - 1)]
             latched = True
             lat_s = sg[j]
             lat_v = vt_g[j] if stop_g[j] <= 0 else 0.0
         # brake phase: starts on the braking curve, holds until no lower target binds
-        if v > e_b + 1e-3:
+        # (only an envelope below the target binds: above the target is the overspeed rule's)
+        if v > e_b + 1e-3 and e_b < vt - 1e-6:
             braking = True
         elif braking and (e_b >= vt - 1e-6 or v <= 0.0):
             braking = False

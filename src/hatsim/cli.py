@@ -96,6 +96,38 @@ def run(
                    f"peak e-axle {k['peak_em_power_kw']:.0f} kW; wrote {out}/")
 
 
+@app.command()
+def vecto(
+    job: Path = typer.Argument(..., help="VECTO job file (.vecto)."),
+    cycle: Path = typer.Option(..., "--cycle", help="VECTO distance cycle (.vdri)."),
+    loading: str = typer.Option("reference", help="empty, reference or full."),
+    loading_kg: Optional[float] = typer.Option(None, "--loading-kg", help="Payload [kg]."),
+    mission: Optional[str] = typer.Option(None, help="Mission (default: from the cycle name)."),
+    declaration: Optional[Path] = typer.Option(None, help="VECTO declaration tables folder."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the time series."),
+    json_out: bool = typer.Option(False, "--json", help="Print the .vsum-like KPIs as JSON."),
+):
+    """Run a VECTO job's truck as a conventional vehicle on a VECTO cycle (declaration mode)."""
+    from hatsim.io.export import dumps, timeseries_writers, write_atomically
+    from hatsim.vecto_run import run_vecto
+
+    if loading not in ("empty", "reference", "full"):
+        _fail(HatsimInputError(f"--loading = {loading!r}: allowed empty, reference, full"))
+    try:
+        res, k, _job = run_vecto(job, cycle, loading, loading_kg, mission, declaration)
+        if out is not None:
+            write_atomically(out, timeseries_writers(res.df, k))
+    except HatsimInputError as exc:
+        _fail(exc)
+    if json_out:
+        typer.echo(dumps(k))
+    else:
+        typer.echo(f"{k['mission']} {k['loading_kg']:.0f} kg: {k['distance_km']:.2f} km, "
+                   f"{k['time_s']:.0f} s, FC-Map {k['fc_map_g_per_km']:.1f} g/km, "
+                   f"FC-Final {k['fc_final_l_per_100km']:.2f} L/100km, "
+                   f"CO2 {k['co2_g_per_km']:.0f} g/km")
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point."""
     try:

@@ -218,7 +218,10 @@ def test_axle_geometry_order():
     t = generic_40t()
     geom = axle_geometry(t)
     assert len(geom) == 10 and all(isinstance(v, float) for v in geom)
-    assert geom == (7100.0, 32900.0, 3.8, 1.3, 1.0, 3.3, 1.15, 7.7, 5.6, 1.9)
+    tr, tl = t.tractor, t.trailer
+    assert geom == (tr.mass_kg, tl.mass_kg, tr.wheelbase_m, tr.cog_from_front_axle_m,
+                    tr.cog_height_m, tr.fifth_wheel_from_front_axle_m, tr.fifth_wheel_height_m,
+                    tl.kingpin_to_axle_m, tl.cog_from_kingpin_m, tl.cog_height_m)
     ref = axle_loads_for_truck(t, 0.02, 0.3, 1500.0, 0.5)
     d1, d2 = aero_split(1500.0, 0.5)
     direct = axle_loads(*geom, 0.02, 0.3, d1, d2, t.aero.centre_of_pressure_height_m,

@@ -271,3 +271,16 @@ def test_bad_loss_map_raises():
         dl.loss_map_table([[0, 0, 1], [100, 0, 1]], 2.0, [0.0, 1.0], [0.0, 1.0])
     with pytest.raises(HatsimInputError):
         dl.loss_map_table([[0, 0, 1], [100, 0, 1], [0, 100, -1]], 2.0, [0.0], [0.0])
+
+
+def test_speeds_beyond_the_map_hold_its_losses(vecto_driveline):
+    g = dl.gear_tables(vecto_driveline, 2100.0 * 1.25, 2300.0, 320.0)
+    w, tg, tab = g.speed_grid_radps, g.torque_out_grid_nm[0], g.table_nm[0]
+    assert w[-1] == pytest.approx(2625 * RPM)
+    ts = np.array([-3000.0, 10000.0, 30000.0])
+    want = formula_t_in(2100 * RPM, ts, 14.93, INDIRECT)     # the map's last speed
+    beyond = [dl.bilinear(w, tg, tab, x, t) for x, t in zip((2200 * RPM, 2400 * RPM, 1e4), ts)]
+    np.testing.assert_allclose(beyond, want, atol=1e-9)
+    # 2100 rpm is not a node here (62.5 rpm steps): the last cell blends in the held value
+    at_edge = [dl.bilinear(w, tg, tab, 2100 * RPM, t) for t in ts]
+    np.testing.assert_allclose(at_edge, want, atol=0.1)

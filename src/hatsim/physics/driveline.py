@@ -498,6 +498,12 @@ def _torque_grid(speed, loss_map, ratio, t_min, t_max, n_torque):
     return default_grids(1.0, t_max, t_min, n_speed=2, n_torque=n_torque)[1]
 
 
+def _clip_to_map_speeds(speed_radps, loss_map):
+    """Grid speeds clamped into the loss map's speed range (losses held beyond it)."""
+    n = np.asarray(loss_map, dtype=float)[:, 0] * RPM_TO_RADPS
+    return np.clip(speed_radps, n.min(), n.max())
+
+
 def _drag_magnitude(max_engine_torque_nm, max_engine_drag_nm):
     if max_engine_drag_nm is None:
         return DRAG_FRACTION_DEFAULT * float(max_engine_torque_nm)
@@ -518,8 +524,9 @@ def gear_tables(driveline, max_engine_speed_rpm, max_engine_torque_nm,
         The gears (ratio, efficiency, optional loss map).
     max_engine_speed_rpm : float
         Highest engine (gearbox input) speed [rpm]; the speed grid runs from 0 to it and
-        :func:`bilinear` clamps beyond. Ending the grid at the map's last speed avoids the
-        loss-free jump VECTO applies outside a map.
+        :func:`bilinear` clamps beyond. Grid speeds beyond a loss map's speed range take
+        the losses at the map's nearest speed (as the clamp does), not VECTO's loss-free
+        value, so the table has no jump at the map's last speed.
     max_engine_torque_nm : float
         Highest engine full-load torque [N m].
     max_engine_drag_nm : float, optional
@@ -551,7 +558,8 @@ def gear_tables(driveline, max_engine_speed_rpm, max_engine_torque_nm,
                           margin * float(max_engine_torque_nm) * gear.ratio, n_torque)
         tgrids[g] = tg
         if gear.loss_map is not None:
-            tables[g] = loss_map_table(gear.loss_map, gear.ratio, speed, tg)
+            tables[g] = loss_map_table(gear.loss_map, gear.ratio,
+                                       _clip_to_map_speeds(speed, gear.loss_map), tg)
         else:
             tables[g] = efficiency_table(gear.ratio, gear.efficiency, speed, tg)
     return LossTables(speed, tgrids, tables)
@@ -598,7 +606,8 @@ def axle_table(driveline, max_engine_speed_rpm, max_engine_torque_nm, max_engine
     tg = _torque_grid(speed, driveline.axle_loss_map, i_axle, -margin * drag * i_max * i_axle,
                       margin * float(max_engine_torque_nm) * i_max * i_axle, n_torque)
     if driveline.axle_loss_map is not None:
-        table = loss_map_table(driveline.axle_loss_map, i_axle, speed, tg)
+        table = loss_map_table(driveline.axle_loss_map, i_axle,
+                               _clip_to_map_speeds(speed, driveline.axle_loss_map), tg)
     else:
         table = efficiency_table(i_axle, driveline.axle_efficiency, speed, tg)
     return LossTables(speed, tg, table)

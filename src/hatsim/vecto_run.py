@@ -1,0 +1,122 @@
+"""Run a VECTO job's truck as a conventional vehicle with hatsim's ``vecto`` driver profile.
+
+The behaviours VECTO's declaration mode has (notes: ``shared/data/vecto/VECTO-3.0.1-NOTES.md``)
+are options of hatsim's own driver, gearbox and simulator, not a second simulator:
+
+* driver: the mission's acceleration limits (.vacc), look-ahead coasting at -0.5 m/s^2 above
+  50 km/h, overspeed +5 km/h downhill above 50 km/h, braking on the .vacc deceleration curve;
+* gearbox: VECTO's declaration shift polygons (built from the full-load curve), skip gears,
+  early upshift with 20 % reserve, 1 s traction interruption, 4 s between shift starts;
+* clutch: power-conserving slip at launch (VECTO's clutch efficiency is 1);
+* no tyre slip (VECTO has none); rolling resistance with VECTO's load correction;
+* auxiliaries: constant mechanical power at the crankshaft;
+* fuel: the .vmap triangulated in (torque, rpm) as VECTO does; FC-Final applies the WHTC
+  factor (the intended weighting; VECTO 3.0.1 as released applies 0.9999, see the notes);
+  CO2 = 3.16 x FC-Map (3.0.1's rule), fuel density 0.832 kg/L.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hatsim.errors import HatsimInputError
+from hatsim.quasistatic import J_PER_KWH
+from hatsim.simulate import Driver, Result, SimOptions, simulate
+
+
+def vecto_driver(job) -> Driver:
+    acc = job.accel_table
+    table = [(float(v), float(a), float(d)) for v, a, d in
+             zip(acc.speed_mps, acc.a_max_mps2, acc.a_min_mps2)]
+    vmax = float(np.nanmax(job.route.speed_limit_mps[np.isfinite(job.route.speed_limit_mps)]))
+    return Driver(cruise_speed_mps=vmax, accel_table=table, kp_per_s=2.0, ki_per_s2=0.0,
+                  lookahead_coasting=job.lac_enabled,
+                  lookahead_decel_mps2=abs(job.lac_deceleration_mps2),
+                  lookahead_min_speed_mps=job.lac_min_speed_mps,
+                  overspeed_mps=job.overspeed_mps, overspeed_min_speed_mps=50 / 3.6,
+                  stop_clutch_speed_mps=10 / 3.6)
+
+
+def vecto_options(**overrides) -> SimOptions:
+    data = dict(dt_max_s=0.5, ds_max_m=2.0, rotating_inertia=True, driveline_losses="maps",
+                tyre_slip=False, clutch_loss=False, aero_trailer_share=0.5)
+    data.update(overrides)
+    return SimOptions(**data)
+
+
+def vsum_kpis(res: Result, job) -> dict:
+    """The trip as VECTO's .vsum columns (energies positive as losses, kWh)."""
+    df = res.df
+    dt = df["dt_s"].to_numpy()
+
+    def e(col):
+        return float(np.sum(df[col].to_numpy() * dt)) / J_PER_KWH
+
+    dist_km = res.kpis["distance_km"]
+    fuel_g = res.kpis["fuel_g"]
+    fc_map = fuel_g / dist_km
+    fc_final = fc_map * job.whtc_factor
+    out = {
+        "distance_km": dist_km,
+        "time_s": res.kpis["trip_time_s"],
+        "mean_speed_kmh": res.kpis["mean_speed_kmh"],
+        "fc_map_g_per_km": fc_map,
+        "fc_map_g_per_h": fuel_g / (res.kpis["trip_time_s"] / 3600.0),
+        "fc_final_g_per_km": fc_final,
+        "fc_final_l_per_100km": fc_final / 1000.0 / job.fuel_density_kg_per_l * 100.0,
+        "co2_g_per_km": job.co2_per_kg_fuel * fc_map,
+        "e_pos_ice_kwh": res.kpis["engine_energy_pos_kwh"],
+        "e_neg_ice_kwh": res.kpis["engine_energy_neg_kwh"],
+        "e_air_kwh": e("aero_power_w"),
+        "e_roll_kwh": e("rolling_power_w"),
+        "e_grad_kwh": e("grade_power_w"),
+        "e_acc_kwh": e("engine_inertia_power_w"),
+        "e_brake_kwh": e("brake_power_w"),
+        "e_transm_kwh": e("gearbox_loss_w") + e("axle_loss_w"),
+        "e_aux_kwh": e("aux_power_w"),
+        "mass_kg": job.curb_mass_kg + job.trailer_mass_kg,
+        "loading_kg": job.loading_kg,
+        "whtc_factor": job.whtc_factor,
+        "mission": job.mission,
+        "gear_shifts": res.kpis["gear_shifts"],
+        "completed": res.kpis["completed"],
+    }
+    if job.loading_kg > 0:
+        out["fc_final_l_per_100tkm"] = out["fc_final_l_per_100km"] / (job.loading_kg / 1000.0)
+        out["co2_g_per_tkm"] = out["co2_g_per_km"] / (job.loading_kg / 1000.0)
+    return out
+
+
+def run_vecto(job_path, cycle_path, loading: str | None = "reference",
+              loading_kg: float | None = None, mission: str | None = None,
+              declaration_dir=None, **option_overrides):
+    """Load the job (declaration mode) and simulate it on the cycle.
+
+    Returns ``(result, vsum_kpis, job)``.
+    """
+    from hatsim.io.vecto import load_vecto_job
+
+    job_path = Path(job_path)
+    for what, pth in (("job", job_path), ("cycle", Path(cycle_path))):
+        if not pth.is_file():
+            raise HatsimInputError(f"{what} file not found", source=str(pth))
+    if declaration_dir is None:
+        declaration_dir = _find_declaration(job_path)
+    job = load_vecto_job(job_path, declaration_dir, mission=mission,
+                         loading=None if loading_kg is not None else loading,
+                         loading_kg=loading_kg, cycle_path=cycle_path, rrc_per_axle=False)
+    res = simulate(job.truck, job.route, "none", vecto_driver(job),
+                   vecto_options(**option_overrides))
+    return res, vsum_kpis(res, job), job
+
+
+def _find_declaration(job_path: Path) -> Path:
+    for base in [job_path.parent, *job_path.parents]:
+        cand = base / "declaration"
+        if (cand / "SegmentTable.csv").is_file():
+            return cand
+    raise HatsimInputError("cannot find VECTO's declaration tables (a folder 'declaration' "
+                           "with SegmentTable.csv beside or above the job); pass "
+                           "--declaration DIR", source=str(job_path))

@@ -1,0 +1,55 @@
+"""`hatsim run SCENARIO.toml`: outputs and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hatsim.cli import main
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper_80kmh.toml"
+
+
+def test_run_writes_timeseries_and_kpis(tmp_path, capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(tmp_path), "--json", "--no-figure"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    for key in ("trip_time_s", "mean_speed_kmh", "speed_error_rms_kmh", "fuel_l_per_100km",
+                "peak_em_power_kw", "brake_energy_kwh", "time_traction_limited_s",
+                "time_speed_not_held_s", "engine_energy_pos_kwh", "em_energy_neg_kwh"):
+        assert key in k
+    df = pd.read_parquet(tmp_path / "timeseries.parquet")
+    csv = pd.read_csv(tmp_path / "timeseries.csv")
+    assert len(df) == len(csv) > 1000
+    for col in ("time_s", "distance_m", "speed_mps", "target_speed_mps", "accel_mps2", "grade",
+                "elevation_m", "gear", "engine_speed_radps", "engine_torque_nm",
+                "engine_power_w", "em_torque_nm", "em_power_w", "brake_power_w", "n1_n",
+                "n2_n", "n3_n", "slip_drive", "traction_limited", "fuel_rate_g_per_s"):
+        assert col in df.columns
+    assert json.loads((tmp_path / "kpis.json").read_text())["trip_time_s"] == k["trip_time_s"]
+
+
+@pytest.mark.parametrize("content, text", [
+    ("[truck]\npreset = 'nope'\n", "unknown preset 'nope'"),
+    ("[truck]\ntrailer = { mass_kg = -5 }\n", "trailer.mass_kg = -5"),
+    ("[driver]\ncruise_speed_kmh = 500\n", "cruise_speed_kmh = 500"),
+    ("[route]\nkind = 'paper'\ngrade_limit = 0.5\n", "grade_limit = 0.5"),
+    ("[options]\ndt_max_s = 0\n", "options.dt_max_s = 0"),
+    ("[strategy]\nname = 'magic'\n", "unknown strategy 'magic'"),
+    ("[bogus]\n", "bogus: unknown section"),
+    ("not toml [[[", "not valid TOML"),
+])
+def test_run_bad_scenarios_exit_2_one_line(tmp_path, capsys, content, text):
+    sc = tmp_path / "bad.toml"
+    sc.write_text(content)
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(sc), "--out", str(out)])
+    assert ei.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert text in err and str(sc) in err and len(err.splitlines()) == 1
+    assert not out.exists()

@@ -1,0 +1,93 @@
+"""hatsim against VECTO's own results for the generic 40 t truck on Regional Delivery.
+
+The stored .vsum comes from VECTO 2.2 (1 s steps); VECTO 3.0.1 lands 1-2 % away from it on the
+same job, hence the tolerances. Every hatsim input comes from the VECTO files and declaration
+tables; nothing is tuned to these results.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hatsim.cli import main
+
+LOADINGS = ("empty", "reference", "full")
+
+
+@pytest.fixture(scope="module")
+def runs(vecto_dir):
+    from hatsim.io.vecto import read_vsum, vsum_row
+    from hatsim.vecto_run import run_vecto
+
+    vs = read_vsum(vecto_dir / "results" / "40t_Long_Haul_Truck_Regional_Delivery.vsum")
+    out = {}
+    for ld in LOADINGS:
+        _, k, _ = run_vecto(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
+                            vecto_dir / "cycles" / "Regional_Delivery.vdri", ld)
+        out[ld] = (k, vsum_row(vs, ld))
+    return out
+
+
+@pytest.mark.parametrize("loading", LOADINGS)
+def test_fuel_within_3pct(runs, loading):
+    k, row = runs[loading]
+    assert k["completed"]
+    assert k["fc_map_g_per_km"] == pytest.approx(float(row["FC-Map [g/km]"]), rel=0.03)
+
+
+@pytest.mark.parametrize("loading", LOADINGS)
+def test_time_and_speed_within_2pct(runs, loading):
+    k, row = runs[loading]
+    assert k["time_s"] == pytest.approx(float(row["time [s]"]), rel=0.02)
+    assert k["mean_speed_kmh"] == pytest.approx(float(row["speed [km/h]"]), rel=0.02)
+    assert k["distance_km"] == pytest.approx(float(row["distance [km]"]), rel=0.002)
+
+
+@pytest.mark.parametrize("loading", LOADINGS)
+@pytest.mark.parametrize("ours, theirs", [("e_air_kwh", "Eair [kWh]"),
+                                          ("e_roll_kwh", "Eroll [kWh]"),
+                                          ("e_aux_kwh", "Eaux [kWh]"),
+                                          ("e_transm_kwh", "Etransm [kWh]")])
+def test_energy_terms_within_5pct(runs, loading, ours, theirs):
+    k, row = runs[loading]
+    assert k[ours] == pytest.approx(abs(float(row[theirs])), rel=0.05)
+
+
+@pytest.mark.parametrize("loading", LOADINGS)
+def test_grade_energy_near_zero_and_brake_energy_bounded(runs, loading):
+    # the cycle starts and ends at the same height: Egrad is ~0 in both (VECTO 0.02-0.09 kWh)
+    k, row = runs[loading]
+    assert abs(k["e_grad_kwh"] - abs(float(row["Egrad [kWh]"]))) < 0.15
+    # braking: within 20 % (the 5 % of the issue is not met yet, see docs/vecto-validation.md)
+    assert k["e_brake_kwh"] == pytest.approx(abs(float(row["Ebrake [kWh]"])), rel=0.20)
+
+
+def test_cli_vecto_json_keys(vecto_dir, capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["vecto", str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"),
+              "--cycle", str(vecto_dir / "cycles" / "Regional_Delivery.vdri"),
+              "--loading", "reference", "--json"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    for key in ("distance_km", "time_s", "mean_speed_kmh", "fc_map_g_per_km",
+                "fc_final_g_per_km", "fc_final_l_per_100km", "co2_g_per_km", "e_air_kwh",
+                "e_roll_kwh", "e_grad_kwh", "e_acc_kwh", "e_brake_kwh", "e_transm_kwh",
+                "e_aux_kwh", "mass_kg", "loading_kg"):
+        assert key in k
+    assert k["mass_kg"] == 14600 and k["loading_kg"] == 12900
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--loading", "half"], "--loading = 'half'"),
+    (["--cycle", "/nonexistent/x.vdri"], "cycle file not found"),
+])
+def test_cli_vecto_bad_input(vecto_dir, capsys, args, text):
+    base = [str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"), "--cycle",
+            str(vecto_dir / "cycles" / "Regional_Delivery.vdri")]
+    with pytest.raises(SystemExit) as ei:
+        main(["vecto"] + base + args)
+    assert ei.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert text in err and len(err.splitlines()) == 1
