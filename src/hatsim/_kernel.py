@@ -253,13 +253,17 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         return g
     if not allow_normal:
         return gear
-    _, t_in, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
-                                     atab)
+    # the current gear's operating point, shared by the down- and upshift tests
+    _, t_cur, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+                                      atab)
     # downshift while below the downshift line
     g = gear
+    t = t_cur
     while g > 0:
         w = w_wheel_ax * ratios[g]
-        _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg, atab)
+        if g != gear:
+            _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
+                                          atab)
         if below_line(w, t, w_dn_t, w_dn_T):
             g -= 1
         else:
@@ -267,9 +271,12 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     if g != gear:
         return g
     # upshift while above the upshift line
+    t = t_cur
     while g < ng - 1:
         w = w_wheel_ax * ratios[g]
-        _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg, atab)
+        if g != gear:
+            _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
+                                          atab)
         if above_line(w, t, w_up_t, w_up_T):
             g += 1
         else:
