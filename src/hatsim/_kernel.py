@@ -24,13 +24,14 @@ from numba import njit
 from hatsim.physics import axles as _axles
 from hatsim.physics import driveline as _dl
 from hatsim.physics import engine as _eng
-from hatsim.physics import loads as _loads
+from hatsim.physics.loads import (aero_drag_force, linear_slip, rolling_coefficient,
+                                  slope_force, wheel_tangential_speed)
+from hatsim.physics.powerbalance import electric_power, em_shaft_power
 
+# loads and powerbalance are register_jitable (their own source compiles here); the other
+# physics modules are compiled here or ship their compiled twins
 _jit = njit(cache=True)
 
-aero_drag_force = _loads.aero_drag_force          # register_jitable: same source
-rolling_coefficient = _loads.rolling_coefficient
-linear_slip = _loads.linear_slip
 axle_loads = _jit(_axles.axle_loads)
 bilinear = _dl.bilinear_jit
 inverse_torque = _dl.inverse_torque_jit
@@ -39,13 +40,12 @@ curve_torque = _jit(_eng.curve_torque)
 # ---- indices into the scalar parameter vector P -------------------------------------------
 (P_MASS, P_MRED, P_G, P_RHO, P_RR_A1, P_RR_B1, P_RR_A2, P_RR_B2, P_RR_A3, P_RR_B3,
  P_R2, P_R3, P_MU2, P_MU3, P_CS2, P_CS3, P_SLIP_ON, P_AERO_H, P_AERO_SHARE,
- P_W_IDLE, P_W_MAX, P_W_RATED, P_I_ENG, P_P_AUX, P_AXLE_RATIO,
+ P_W_IDLE, P_I_ENG, P_P_AUX, P_AXLE_RATIO,
  P_T_INTERRUPT, P_T_MIN_SHIFT, P_RESERVE, P_START_GEAR, P_W_SLIP, P_CLUTCH_LOSS,
  P_EM_ON, P_EM_TMAX, P_EM_PMAX, P_EM_WMAX, P_EM_RATIO, P_EM_ETA_DRIVE, P_EM_ETA_ELEC,
  P_DT_MAX, P_DS_MAX, P_KP, P_KI, P_LAC_ON, P_LAC_DEC, P_LAC_VMIN, P_OVERSPEED,
- P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V,
- P_CRUISE) = range(52)
-N_PARAMS = 52
+ P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V) = range(49)
+N_PARAMS = 49
 
 # strategy kinds
 STRAT_NONE = 0
@@ -92,6 +92,15 @@ def seg_index(s, sg):
 
 
 @njit(cache=True)
+def envelope_step(v_next, ds, d0_v, d0_d, lac_dec, is_brake):
+    """Highest speed ds before a point where the speed must be v_next: braking along the
+    acceleration-limit curve (D0(v) = D0(v_next) + ds) or coasting at ``lac_dec``."""
+    if is_brake:
+        return interp1(interp1(v_next, d0_v, d0_d) + ds, d0_d, d0_v)
+    return math.sqrt(v_next * v_next + 2.0 * lac_dec * ds)
+
+
+@njit(cache=True)
 def brake_envelope(sg, vt, stop, d0_v, d0_d, lac_dec):
     """Backward passes: the highest speed at each sample from which the driver can still meet
     every lower target ahead, braking along the acceleration-limit curve (distance table
@@ -109,15 +118,11 @@ def brake_envelope(sg, vt, stop, d0_v, d0_d, lac_dec):
     bind[n - 1] = n - 1
     for i in range(n - 2, -1, -1):
         ds = sg[i + 1] - sg[i]
-        # braking curve: D0(v_i) = D0(v_{i+1}) + ds
-        d = interp1(eb[i + 1], d0_v, d0_d) + ds
-        vb = interp1(d, d0_d, d0_v)
-        # a target change at s_{i+1} binds with the next sample's target
         lim = vt[i]
         if stop[i] > 0:
             lim = 0.0
-        eb[i] = min(lim, vb)
-        vc = math.sqrt(ec[i + 1] * ec[i + 1] + 2.0 * lac_dec * ds)
+        eb[i] = min(lim, envelope_step(eb[i + 1], ds, d0_v, d0_d, lac_dec, True))
+        vc = envelope_step(ec[i + 1], ds, d0_v, d0_d, lac_dec, False)
         if lim <= vc:
             ec[i] = lim
             bind[i] = i
@@ -136,12 +141,7 @@ def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_don
     lim = vt[i]
     if stop[i] > 0 and s <= sg[i] + 1e-9 and i > stop_done:
         lim = 0.0
-    ds = sg[i + 1] - s
-    if is_brake:
-        v = interp1(interp1(env[i + 1], d0_v, d0_d) + ds, d0_d, d0_v)
-    else:
-        v = math.sqrt(env[i + 1] * env[i + 1] + 2.0 * lac_dec * ds)
-    return min(lim, v)
+    return min(lim, envelope_step(env[i + 1], sg[i + 1] - s, d0_v, d0_d, lac_dec, is_brake))
 
 
 @njit(cache=True)
@@ -152,16 +152,15 @@ def gear_in_torque(tg, tab, g, wg, w_in, t_out):
 
 @njit(cache=True)
 def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
-    """Wheel force f2 of the drive axle -> (w_in, T_in gearbox, axle in torque, T_out gb)."""
+    """Wheel force f2 of the drive axle -> (gearbox input torque, axle input torque) [N m]."""
     r2 = P[P_R2]
     ia = P[P_AXLE_RATIO]
     w_wheel = v_t2 / r2
     t_wheel = f2 * r2
     w_ax = w_wheel * ia
     t_ax_in = bilinear(awg, atg, atab, w_ax, t_wheel)
-    w_in = w_ax * ratios[gear]
-    t_in = gear_in_torque(tg, tab, gear, wg, w_in, t_ax_in)
-    return w_in, t_in, t_ax_in
+    t_in = gear_in_torque(tg, tab, gear, wg, w_ax * ratios[gear], t_ax_in)
+    return t_in, t_ax_in
 
 
 @njit(cache=True)
@@ -174,6 +173,16 @@ def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab
     t_ax_in = inverse_torque(wg, tg[gear], tab[gear], w_in, t_in)
     t_wheel = inverse_torque(awg, atg, atab, w_ax, t_ax_in)
     return t_wheel / r2
+
+
+@njit(cache=True)
+def axle_loads_at(P, geom, th, accel, f_aero):
+    """N1, N2, N3 [N] of the truck on angle th, accelerating, with drag f_aero split by
+    P_AERO_SHARE (tractor / trailer)."""
+    d2 = P[P_AERO_SHARE] * f_aero
+    nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6], geom[7],
+                    geom[8], geom[9], th, accel, f_aero - d2, d2, P[P_AERO_H], P[P_G], 0.0)
+    return nn[0], nn[1], nn[2]
 
 
 @njit(cache=True)
@@ -254,7 +263,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     if not allow_normal:
         return gear
     # the current gear's operating point, shared by the down- and upshift tests
-    _, t_cur, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+    t_cur, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
                                       atab)
     # downshift while below the downshift line
     g = gear
@@ -262,7 +271,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     while g > 0:
         w = w_wheel_ax * ratios[g]
         if g != gear:
-            _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
+            t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
                                           atab)
         if below_line(w, t, w_dn_t, w_dn_T):
             g -= 1
@@ -275,7 +284,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     while g < ng - 1:
         w = w_wheel_ax * ratios[g]
         if g != gear:
-            _, t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
+            t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
                                           atab)
         if above_line(w, t, w_up_t, w_up_T):
             g += 1
@@ -288,7 +297,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         gn = g + 1
         w = w_wheel_ax * ratios[gn]
         if w >= P[P_W_IDLE] * 1.0:
-            _, t, _ = tractor_engine_side(P, f2_req, v_t2, gn, ratios, wg, tg, tab, awg, atg,
+            t, _ = tractor_engine_side(P, f2_req, v_t2, gn, ratios, wg, tg, tab, awg, atg,
                                           atab)
             t_e = t + P[P_P_AUX] / max(w, 1.0)
             t_full = curve_torque(w, fl_w, fl_t)
@@ -364,7 +373,6 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
     I_e = P[P_I_ENG]
     p_aux = P[P_P_AUX]
     ia = P[P_AXLE_RATIO]
-    ng = ratios.size
     kind = int(P[P_STRATEGY])
     slip_on = P[P_SLIP_ON] > 0
 
@@ -381,7 +389,6 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
     t_last_shift = -1e9
     shift_left = 0.0
     shift_target = gear
-    w_shift_from = w_e
     stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
     stop_done = -1       # index of the last stop served
     if stand_left > 0:
@@ -446,12 +453,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
             row[O_PAUX] = p_aux
             row[O_PFLY] = p_fly
             row[O_MODE] = MODE_STAND
-            nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6],
-                            geom[7], geom[8], geom[9], th, 0.0, 0.0, 0.0, P[P_AERO_H], g_acc,
-                            0.0)
-            row[O_N1] = nn[0]
-            row[O_N2] = nn[1]
-            row[O_N3] = nn[2]
+            row[O_N1], row[O_N2], row[O_N3] = axle_loads_at(P, geom, th, 0.0, 0.0)
             k += 1
             continue
 
@@ -488,7 +490,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         want_brake = braking
         v_ref = min(vt, e_b)
         if latched:
-            v_ref = min(v_ref, max(lat_v, e_b if e_b < lat_v else lat_v))
+            v_ref = min(v_ref, lat_v)
         overspeed_ok = grade < 0.0 and vt > P[P_OVERSPEED_VMIN]
         v_upper = vt + (P[P_OVERSPEED] if overspeed_ok else 0.0)
         # acceleration command
@@ -538,22 +540,16 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         v_mid = max(v + 0.5 * a_cmd * dt, 0.0)
         cda = interp1(v_mid, cda_v, cda_t)
         f_aero = aero_drag_force(v_mid, cda, rho)
-        d1 = (1.0 - P[P_AERO_SHARE]) * f_aero
-        d2 = P[P_AERO_SHARE] * f_aero
-        nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6],
-                        geom[7], geom[8], geom[9], th, a_prev, d1, d2, P[P_AERO_H], g_acc, 0.0)
-        n1 = nn[0]
-        n2 = nn[1]
-        n3 = nn[2]
+        n1, n2, n3 = axle_loads_at(P, geom, th, a_prev, f_aero)
         f_roll = (rolling_coefficient(v_mid, P[P_RR_A1], P[P_RR_B1]) * n1
                   + rolling_coefficient(v_mid, P[P_RR_A2], P[P_RR_B2]) * n2
                   + rolling_coefficient(v_mid, P[P_RR_A3], P[P_RR_B3]) * n3)
-        f_grade = m * g_acc * math.sin(th)
+        f_grade = slope_force(m, th, g_acc)
         f_res = f_aero + f_roll + f_grade
         f_req = m_in * a_cmd + f_res
 
         # ---------------------------------------------------------------- e-axle (strategy)
-        v_t3 = v_mid / (1.0 - e3) if slip_on else v_mid
+        v_t3 = wheel_tangential_speed(v_mid, e3)
         f3_max, f3_brk, w_m = em_limits(P, v_t3)
         f3_lim_trac = P[P_MU3] * n3
         trac = 0
@@ -563,7 +559,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
                             mode)
 
         # ---------------------------------------------------------------- tractor
-        v_t2 = v_mid / (1.0 - e2) if slip_on else v_mid
+        v_t2 = wheel_tangential_speed(v_mid, e2)
         f2_req = f_req - f3
         in_shift = shift_left > 0.0
         # gear choice before the step (not while standing still or shifting)
@@ -575,7 +571,6 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]
                 t_last_shift = t
-                w_shift_from = w_e
                 in_shift = shift_left > 0.0
                 if not in_shift:
                     gear = g_new
@@ -634,22 +629,21 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
             t_drag = curve_torque(w_e_new, dr_w, dr_t)
             t_aux = p_aux / max(w_e_new, 1.0)
             t_fly_cmd = I_e * k_fly * a_cmd
-            w_in_eff = max(w_in, 1e-3)
-            _, t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
-                                                   awg, atg, atab)
+            t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
+                                                awg, atg, atab)
             t_e = t_in + t_aux + t_fly_cmd
             f2 = f2_req
             if t_e > t_full or t_e < t_drag:
                 t_lim = t_full if t_e > t_full else t_drag
                 # solve m_in a = F2(T_lim - T_aux - I k a) + F3 - F_res - F_brake (F_brake = 0)
+                # (Newton steps with the flywheel's equivalent mass I k^2 as the derivative)
+                m_fly = I_e * k_fly * k_fly
                 a = a_cmd
                 for _it in range(3):
                     t_c = t_lim - t_aux - I_e * k_fly * a
                     f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
                                              atab)
-                    k_eq = I_e * k_fly * k_fly
-                    a_new = (f2 + I_e * k_fly * k_fly * a + f3 - f_res) / (m_in + k_eq)
-                    a = a_new
+                    a = (f2 + m_fly * a + f3 - f_res) / (m_in + m_fly)
                 t_c = t_lim - t_aux - I_e * k_fly * a
                 f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
                                          atab)
@@ -668,8 +662,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
                         mode = MODE_BRAKE
                     else:
                         mode = MODE_COAST
-                _, t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
-                                                       awg, atg, atab)
+                t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
+                                                    awg, atg, atab)
             # clutch disengage when stopping and the engine would fall below idle
             if (mode == MODE_BRAKE or mode == MODE_COAST or a_cmd <= 0.0) and (
                     v < P[P_STOP_CLUTCH_V] or gear == 0) and w_in < P[P_W_IDLE]:
@@ -684,8 +678,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         if f2 > f2_lim:
             f2 = f2_lim
             trac = 1
-            _, t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
-                                                   awg, atg, atab)
+            t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
+                                                awg, atg, atab)
         elif f2 < -f2_lim:
             f2 = -f2_lim
             trac = 1
@@ -723,24 +717,19 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
             e3 = linear_slip(f3, n3, P[P_CS3])
             e2 = min(max(e2, -0.5), 0.5)
             e3 = min(max(e3, -0.5), 0.5)
-            vb_t2 = vbar / (1.0 - e2)
-            vb_t3 = vbar / (1.0 - e3)
-        else:
-            vb_t2 = vbar
-            vb_t3 = vbar
+        vb_t2 = wheel_tangential_speed(vbar, e2)
+        vb_t3 = wheel_tangential_speed(vbar, e3)
         # powers over the step (at the step-mean speed)
         w_wheel2 = vb_t2 / r2
         w_axin = w_wheel2 * ia
-        p_w2 = f2 * vb_t2
+        w_in_m = w_axin * ratios[gear]
         if clutch == 0 or in_shift:
             p_lax = 0.0
             p_lgb = 0.0
             p_clutch_in = 0.0
             p_lcl = 0.0
-            w_in_m = w_axin * ratios[gear]
         else:
             p_lax = t_ax_in * w_axin - f2 * r2 * w_wheel2
-            w_in_m = w_axin * ratios[gear]
             p_lgb = t_in * w_in_m - t_ax_in * w_axin
             if clutch == 1:
                 w_e_new = P[P_W_SLIP]
@@ -760,15 +749,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         t_e = p_eng / max(w_bar_e, 1.0)
         # e-axle
         p_w3 = f3 * vb_t3
-        if f3 >= 0:
-            p_shaft = p_w3 / P[P_EM_ETA_DRIVE]
-        else:
-            p_shaft = p_w3 * P[P_EM_ETA_DRIVE]
+        p_shaft = em_shaft_power(p_w3, P[P_EM_ETA_DRIVE])
         p_lem = p_shaft - p_w3
-        if p_shaft >= 0:
-            p_elec = p_shaft / P[P_EM_ETA_ELEC]
-        else:
-            p_elec = p_shaft * P[P_EM_ETA_ELEC]
+        p_elec = electric_power(p_shaft, P[P_EM_ETA_ELEC])
         w_m_bar = vb_t3 / r3 * P[P_EM_RATIO]
         t_m = p_shaft / w_m_bar if w_m_bar > 1e-6 else 0.0
         p_slip = f2 * (vb_t2 - vbar) + f3 * (vb_t3 - vbar)

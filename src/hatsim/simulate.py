@@ -30,7 +30,6 @@ no tyre slip.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
@@ -42,7 +41,7 @@ from hatsim import _kernel as K
 from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.physics import driveline as dl
 from hatsim.physics.axles import axle_geometry
-from hatsim.physics.gearshift import engine_speeds, shift_polygons
+from hatsim.physics.gearshift import engine_characteristics
 from hatsim.quasistatic import J_PER_KWH, _mean_rr, cd_area
 from hatsim.road import Route
 from hatsim.vehicle import (Model, NonNegative, Positive, RPM_TO_RADPS, Truck, bounded,
@@ -359,8 +358,10 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     dmax = float(np.max(np.abs(dr_t)))
     gt = dl.gear_tables(dlin, eng.max_speed_rpm * 1.25, tmax, dmax)
     at = dl.axle_table(dlin, eng.max_speed_rpm * 1.25, tmax, dmax)
-    es = engine_speeds(eng.full_load, eng.idle_speed_rpm)
-    (dn_n, dn_t), (up_n, up_t) = shift_polygons(eng.full_load, eng.idle_speed_rpm)
+    fl = np.asarray(eng.full_load, float)
+    ch = engine_characteristics(fl[:, 0], fl[:, 1], eng.idle_speed_rpm)
+    dn_n, dn_t = np.asarray(ch.shift_down, float).T
+    up_n, up_t = np.asarray(ch.shift_up, float).T
 
     P = np.zeros(K.N_PARAMS)
     P[K.P_MASS] = truck.mass_kg
@@ -381,12 +382,8 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     P[K.P_AERO_H] = truck.aero.centre_of_pressure_height_m
     P[K.P_AERO_SHARE] = options.aero_trailer_share
     P[K.P_W_IDLE] = eng.idle_speed_rpm * RPM_TO_RADPS
-    P[K.P_W_MAX] = eng.max_speed_rpm * RPM_TO_RADPS
-    P[K.P_W_RATED] = es.rated_rpm * RPM_TO_RADPS
-    P[K.P_W_UP_EMERG] = min(1.2 * es.rated_rpm - 0.2 * eng.idle_speed_rpm,
-                            eng.max_speed_rpm) * RPM_TO_RADPS
-    P[K.P_W_SLIP] = (eng.idle_speed_rpm + 0.03 * (es.rated_rpm - eng.idle_speed_rpm)) \
-        * RPM_TO_RADPS
+    P[K.P_W_UP_EMERG] = min(ch.emergency_upshift_rpm, eng.max_speed_rpm) * RPM_TO_RADPS
+    P[K.P_W_SLIP] = ch.clutch_slip_speed_rpm * RPM_TO_RADPS
     P[K.P_I_ENG] = eng.inertia_kgm2 if options.rotating_inertia else 0.0
     P[K.P_P_AUX] = eng.aux_power_w
     P[K.P_AXLE_RATIO] = dlin.axle_ratio
@@ -414,7 +411,6 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     P[K.P_OVERSPEED] = driver.overspeed_mps
     P[K.P_OVERSPEED_VMIN] = driver.overspeed_min_speed_mps
     P[K.P_STOP_CLUTCH_V] = driver.stop_clutch_speed_mps
-    P[K.P_CRUISE] = driver.cruise_speed_mps
 
     plan = strategy.prepare(truck, route, driver, options)
     if plan.kind != K.STRAT_NONE and not ea.enabled:

@@ -18,26 +18,33 @@ Slips in the paper's text, handled here on purpose:
   same chain (a reduction gear and a differential) lies between the trailer motor and its
   wheels, so the motor's shaft power is the wheel power divided by that efficiency when it
   drives and multiplied by it when it brakes (:func:`em_shaft_power`).
+
+Every function is plain numpy arithmetic registered with numba's ``register_jitable``: it works
+on arrays over a whole route and compiles unchanged into the time-domain kernel.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba.extending import register_jitable
 
 from hatsim.physics.loads import (aero_drag_force, normal_weight, rolling_coefficient,
                                   rolling_force, slope_force, wheel_tangential_speed)
 
 
+@register_jitable
 def aero_power(speed_mps, cd_area_m2, air_density_kg_m3):
     """P_a = Q_a V_r, Eq. 9 [W]."""
     return aero_drag_force(speed_mps, cd_area_m2, air_density_kg_m3) * speed_mps
 
 
+@register_jitable
 def slope_power(mass_kg, slope_rad, wheel_speed_mps, gravity_mps2=9.81):
     """P_s = Q_s V_t, Eq. 10 [W] (V_t the wheel's tangential speed, Eq. 12)."""
     return slope_force(mass_kg, slope_rad, gravity_mps2) * wheel_speed_mps
 
 
+@register_jitable
 def rolling_power(mass_kg, slope_rad, speed_mps, wheel_speed_mps, rr_a, rr_b,
                   gravity_mps2=9.81):
     """P_roll = Q_r V_t, Eq. 11 (the paper's first "P_r") [W]."""
@@ -45,6 +52,7 @@ def rolling_power(mass_kg, slope_rad, speed_mps, wheel_speed_mps, rr_a, rr_b,
     return rolling_force(normal_weight(mass_kg, slope_rad, gravity_mps2), f) * wheel_speed_mps
 
 
+@register_jitable
 def road_power(speed_mps, slope_rad, mass_kg, cd_area_m2, air_density_kg_m3, rr_a, rr_b,
                slip=0.0, gravity_mps2=9.81):
     """Effective power at the wheels on a road of angle theta, P_e (Eq. 15 with Eq. 10) [W].
@@ -57,6 +65,7 @@ def road_power(speed_mps, slope_rad, mass_kg, cd_area_m2, air_density_kg_m3, rr_
             + rolling_power(mass_kg, slope_rad, speed_mps, vt, rr_a, rr_b, gravity_mps2))
 
 
+@register_jitable
 def flat_road_power(speed_mps, mass_kg, cd_area_m2, air_density_kg_m3, rr_a, rr_b,
                     slip=0.0, gravity_mps2=9.81):
     """Power at the wheels on a flat road, P_c (Eq. 14: Eq. 15 at theta = 0) [W]."""
@@ -64,6 +73,7 @@ def flat_road_power(speed_mps, mass_kg, cd_area_m2, air_density_kg_m3, rr_a, rr_
                       rr_a, rr_b, slip, gravity_mps2)
 
 
+@register_jitable
 def em_wheel_power(road_power_w, flat_power_w):
     """Power the trailer axle must give at its wheels, P_e - P_c (the paper's Eq. 13 "P_r") [W].
 
@@ -72,38 +82,51 @@ def em_wheel_power(road_power_w, flat_power_w):
     return road_power_w - flat_power_w
 
 
+@register_jitable
+def lossy_transfer(power_w, efficiency):
+    """Power on the source side of a lossy link for ``power_w`` on the sink side [W].
+
+    A gear, a differential or a motor loses power whichever way it flows: P / eta when the
+    power flows forward (P >= 0), P eta when it flows back (P < 0). Written without branches so
+    that it works on arrays and, compiled, on scalars.
+    """
+    return np.maximum(power_w, 0.0) / efficiency + np.minimum(power_w, 0.0) * efficiency
+
+
+@register_jitable
 def engine_power_from_wheel(wheel_power_w, gearbox_efficiency, differential_efficiency):
     """Engine power P_m that gives ``wheel_power_w`` at the wheels, inverse of Eq. 7 [W].
 
     P_c = P_m eta_cx eta_diff  =>  P_m = P_c / (eta_cx eta_diff) for traction; when the wheels
     drive the engine (negative power) the losses act the other way, P_m = P_c eta_cx eta_diff.
     """
-    eta = gearbox_efficiency * differential_efficiency
-    return np.where(wheel_power_w >= 0, wheel_power_w / eta, wheel_power_w * eta)
+    return lossy_transfer(wheel_power_w, gearbox_efficiency * differential_efficiency)
 
 
+@register_jitable
 def em_shaft_power(wheel_power_w, drive_efficiency):
     """Motor shaft power for a given trailer-wheel power [W].
 
     The reduction gear and differential of the e-axle (efficiency ``drive_efficiency``) lose
     power both ways: P_shaft = P_wheel / eta when driving, P_wheel eta when braking.
     """
-    return np.where(wheel_power_w >= 0, wheel_power_w / drive_efficiency,
-                    wheel_power_w * drive_efficiency)
+    return lossy_transfer(wheel_power_w, drive_efficiency)
 
 
+@register_jitable
 def electric_power(shaft_power_w, electric_efficiency):
     """DC power of motor and inverter for a shaft power [W]: P/eta motoring, P eta generating."""
-    return np.where(shaft_power_w >= 0, shaft_power_w / electric_efficiency,
-                    shaft_power_w * electric_efficiency)
+    return lossy_transfer(shaft_power_w, electric_efficiency)
 
 
+@register_jitable
 def wheel_force(wheel_power_w, wheel_speed_mps):
     """Longitudinal tyre force from power at the wheel, T = P / V_t [N] (the paper's T_2, T_3
     are forces, Fig. 2)."""
     return wheel_power_w / wheel_speed_mps
 
 
+@register_jitable
 def wheel_torque(force_n, rolling_radius_m):
     """Torque at the wheel radius that gives a tyre force, T = F r [N m]."""
     return force_n * rolling_radius_m
