@@ -70,12 +70,6 @@ SUPPORTED_FILE_VERSIONS = {
 # Low-level helpers
 # --------------------------------------------------------------------------------------------
 
-def _text(path: Path) -> str:
-    path = Path(path)
-    if not path.is_file():
-        raise HatsimInputError("file not found", source=str(path))
-    # VECTO files are UTF-8 with a BOM; some headers hold stray Latin-1 bytes (m/s^2 in .vacc).
-    return path.read_bytes().decode("utf-8-sig", errors="replace")
 
 
 @dataclass(frozen=True)
@@ -94,14 +88,10 @@ def _read_csv(path: Path, ncols: int, names: tuple[str, ...], *, min_rows: int =
     match them). Extra columns are ignored.
     """
     path = Path(path)
-    text = _text(path)
+    text = decl.read_text(path)
     header: list[str] | None = None
     rows, lines = [], []
-    for no, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            continue
-        cells = [c.strip() for c in s.split(",")]
+    for no, cells in decl.csv_lines(text):
         if header is None and header_required:
             header = cells
             continue
@@ -142,7 +132,7 @@ def _increasing(csv: _Csv, col: int, name: str, strict: bool = True) -> None:
 def _read_json(path: Path, kind: str) -> dict[str, Any]:
     """Read a VECTO JSON file, check its Header.FileVersion and return its Body."""
     path = Path(path)
-    text = _text(path)
+    text = decl.read_text(path)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -396,13 +386,9 @@ def read_cycle(path: str | Path, *, compress: bool = False) -> VectoCycle:
         does after building the altitude (the elevation profile is unchanged).
     """
     path = Path(path)
-    text = _text(path)
+    text = decl.read_text(path)
     header, rows, lines = None, [], []
-    for no, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            continue
-        cells = [c.strip() for c in s.split(",")]
+    for no, cells in decl.csv_lines(text):
         if header is None:
             header = cells
             continue
@@ -500,19 +486,16 @@ VMOD_REQUIRED = ("time [s]", "dist [m]", "v_act [km/h]")
 
 def _read_results(path: Path, required: tuple[str, ...], text_cols=()) -> pd.DataFrame:
     path = Path(path)
-    text = _text(path)
-    lines = [(no, ln) for no, ln in enumerate(text.splitlines(), start=1)
-             if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = list(decl.csv_lines(decl.read_text(path)))
     if not lines:
         raise HatsimInputError("empty result file", source=str(path))
-    header = [h.strip() for h in lines[0][1].split(",")]
+    header = lines[0][1]
     missing = [c for c in required if c not in header]
     if missing:
         raise HatsimInputError(f"missing column(s) {', '.join(map(repr, missing))}",
                                source=str(path))
     cols: dict[str, list] = {h: [] for h in header}
-    for no, ln in lines[1:]:
-        cells = [c.strip() for c in ln.split(",")]
+    for no, cells in lines[1:]:
         if len(cells) != len(header):
             raise HatsimInputError(f"line {no}: {len(cells)} values for {len(header)} columns",
                                    source=str(path))

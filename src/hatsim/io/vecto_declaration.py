@@ -161,19 +161,30 @@ class DeclTable:
         return self.number(self.row(key), col)
 
 
+def read_text(path: Path, missing: str = "file not found") -> str:
+    """A VECTO text file: UTF-8 with a BOM; stray Latin-1 bytes (m/s^2 in .vacc headers) are
+    replaced. ``missing`` is the error message when the file is absent."""
+    path = Path(path)
+    if not path.is_file():
+        raise HatsimInputError(missing, source=str(path))
+    return path.read_bytes().decode("utf-8-sig", errors="replace")
+
+
+def csv_lines(text: str):
+    """(line number, stripped cells) of every CSV line that is neither blank nor a comment."""
+    for no, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if s and not s.startswith("#"):
+            yield no, [c.strip() for c in s.split(",")]
+
+
 def read_table(path: Path) -> DeclTable:
     """Read a declaration CSV table (BOM, CRLF, ``#`` comments and padding tolerated)."""
     path = Path(path)
-    if not path.is_file():
-        raise HatsimInputError("declaration table not found", source=str(path))
-    text = path.read_bytes().decode("utf-8-sig", errors="replace")
+    text = read_text(path, "declaration table not found")
     header: list[str] | None = None
     rows, lines = [], []
-    for no, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            continue
-        cells = [c.strip() for c in s.split(",")]
+    for no, cells in csv_lines(text):
         if header is None:
             header = cells
         elif any(cells):

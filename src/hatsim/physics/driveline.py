@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 from scipy.spatial import Delaunay
 
 from hatsim.errors import HatsimInputError
@@ -51,6 +52,31 @@ DRAG_FRACTION_DEFAULT = 0.2
 # --------------------------------------------------------------------------------------------
 # Scalar kernels (numba-compilable)
 # --------------------------------------------------------------------------------------------
+
+@register_jitable
+def grid_cell_clamped(grid, x):
+    """Cell index i and fraction u in [0, 1] of x on a monotone grid, x clamped to the grid."""
+    n = grid.shape[0]
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    i = np.searchsorted(grid, x) - 1
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+
+@register_jitable
+def grid_cell_linear(grid, y):
+    """Cell index j and fraction v of y; beyond the grid, the end cell with v < 0 or > 1
+    (linear extrapolation)."""
+    n = grid.shape[0]
+    j = np.searchsorted(grid, y) - 1
+    if j < 0:
+        j = 0
+    elif j > n - 2:
+        j = n - 2
+    return j, (y - grid[j]) / (grid[j + 1] - grid[j])
+
 
 def bilinear(xg, yg, table, x, y):
     """Bilinear interpolation of ``table`` at (x, y); clamp in x, extrapolate in y.
@@ -76,23 +102,8 @@ def bilinear(xg, yg, table, x, y):
         (the speed dependence of losses is weak) and the value is extrapolated linearly in
         ``y`` from the first or last torque cell (losses grow linearly with torque).
     """
-    nx = xg.shape[0]
-    ny = yg.shape[0]
-    if x <= xg[0]:
-        i = 0
-        u = 0.0
-    elif x >= xg[nx - 1]:
-        i = nx - 2
-        u = 1.0
-    else:
-        i = np.searchsorted(xg, x) - 1
-        u = (x - xg[i]) / (xg[i + 1] - xg[i])
-    j = np.searchsorted(yg, y) - 1
-    if j < 0:
-        j = 0
-    elif j > ny - 2:
-        j = ny - 2
-    v = (y - yg[j]) / (yg[j + 1] - yg[j])
+    i, u = grid_cell_clamped(xg, x)
+    j, v = grid_cell_linear(yg, y)
     a = table[i, j] + v * (table[i, j + 1] - table[i, j])
     b = table[i + 1, j] + v * (table[i + 1, j + 1] - table[i + 1, j])
     return a + u * (b - a)
@@ -105,26 +116,8 @@ def bilinear_clamped(xg, yg, table, x, y):
     extrapolated (the fuel grid of :func:`hatsim.physics.engine.fuel_grid`). Scalar and
     numba-compilable.
     """
-    nx = xg.shape[0]
-    ny = yg.shape[0]
-    if x <= xg[0]:
-        i = 0
-        u = 0.0
-    elif x >= xg[nx - 1]:
-        i = nx - 2
-        u = 1.0
-    else:
-        i = np.searchsorted(xg, x) - 1
-        u = (x - xg[i]) / (xg[i + 1] - xg[i])
-    if y <= yg[0]:
-        j = 0
-        v = 0.0
-    elif y >= yg[ny - 1]:
-        j = ny - 2
-        v = 1.0
-    else:
-        j = np.searchsorted(yg, y) - 1
-        v = (y - yg[j]) / (yg[j + 1] - yg[j])
+    i, u = grid_cell_clamped(xg, x)
+    j, v = grid_cell_clamped(yg, y)
     a = table[i, j] + v * (table[i, j + 1] - table[i, j])
     b = table[i + 1, j] + v * (table[i + 1, j + 1] - table[i + 1, j])
     return a + u * (b - a)
@@ -154,17 +147,8 @@ def inverse_torque(xg, yg, table, x, t_in):
         Output torque T_out [N m]. Where a row is flat (zero slope) the lower edge of that
         cell is returned.
     """
-    nx = xg.shape[0]
     ny = yg.shape[0]
-    if x <= xg[0]:
-        i = 0
-        u = 0.0
-    elif x >= xg[nx - 1]:
-        i = nx - 2
-        u = 1.0
-    else:
-        i = np.searchsorted(xg, x) - 1
-        u = (x - xg[i]) / (xg[i + 1] - xg[i])
+    i, u = grid_cell_clamped(xg, x)
     lo = 0
     hi = ny - 1
     while hi - lo > 1:
