@@ -30,7 +30,7 @@ class QuasiStaticResult:
     kpis: dict
 
 
-def _mean_rr(truck: Truck) -> tuple[float, float]:
+def mean_rolling_constants(truck: Truck) -> tuple[float, float]:
     """Load-weighted Eq. 6 constants over the three axle groups (equal for the paper)."""
     groups = (truck.tyres_front, truck.tyres_drive, truck.tyres_trailer)
     if all(g.rr_a == groups[0].rr_a and g.rr_b == groups[0].rr_b for g in groups):
@@ -80,7 +80,7 @@ def run_quasistatic(truck: Truck, route: Route, speed_mps: float) -> QuasiStatic
     g = truck.gravity_mps2
     rho = truck.aero.air_density_kg_m3
     cda = float(cd_area(truck, v))
-    a, b = _mean_rr(truck)
+    a, b = mean_rolling_constants(truck)
     e = truck.tyres_drive.slip
     vt = wheel_tangential_speed(v, e)
 

@@ -41,8 +41,10 @@ from hatsim import _kernel as K
 from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.physics import driveline as dl
 from hatsim.physics.axles import axle_geometry
+from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
+                                   engine_fuel_rate_g_per_s)
 from hatsim.physics.gearshift import engine_characteristics
-from hatsim.quasistatic import J_PER_KWH, _mean_rr, cd_area
+from hatsim.quasistatic import J_PER_KWH, mean_rolling_constants, cd_area
 from hatsim.road import Route
 from hatsim.vehicle import (Model, NonNegative, Positive, RPM_TO_RADPS, Truck, bounded,
                             generic_engine)
@@ -144,7 +146,7 @@ class PaperStrategy(Strategy):
         from hatsim.physics.powerbalance import flat_road_power
 
         v = driver.cruise_speed_mps
-        a, b = _mean_rr(truck)
+        a, b = mean_rolling_constants(truck)
         p_c = float(flat_road_power(v, truck.mass_kg, float(cd_area(truck, v)),
                                     truck.aero.air_density_kg_m3, a, b, 0.0,
                                     truck.gravity_mps2))
@@ -475,19 +477,26 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
     if isinstance(strategy, str):
         strategy = strategy_by_name(strategy)
     arrays, eng = build_kernel_inputs(truck, route, strategy, driver, options)
-    est = int(2.5 * route.length_m / min(options.ds_max_m, options.dt_max_s * 1.0)
-              + arrays["P"][K.P_T_END_MAX] / options.dt_max_s * 0.2 + 10_000)
-    n_rows = min(max(est, 10_000), options.max_rows)
-    out = np.zeros((n_rows, K.N_OUT))
-    n = K.run_kernel(out=out, **arrays)
+    # rows: distance steps plus standing and slow time steps; grown if a trip needs more
+    n_rows = min(int(2.5 * route.length_m / options.ds_max_m
+                     + float(np.sum(route.stop_s)) / options.dt_max_s + 10_000),
+                 options.max_rows)
+    while True:
+        out = np.zeros((n_rows, K.N_OUT))
+        n = K.run_kernel(out=out, **arrays)
+        if n < n_rows:
+            break
+        if n_rows >= options.max_rows:
+            raise HatsimInputError(f"the trip needs more than options.max_rows = "
+                                   f"{options.max_rows} steps; raise it or the step lengths",
+                                   field="options.max_rows")
+        n_rows = min(4 * n_rows, options.max_rows)
     data = out[:n]
     df = pd.DataFrame({name: data[:, col] for col, name in COLUMNS.items()})
     for c in INT_COLUMNS:
         df[c] = df[c].astype(np.int16)
     for c in BOOL_COLUMNS:
         df[c] = df[c] > 0.5
-    from hatsim.physics.engine import engine_fuel_rate_g_per_s
-
     fuel = engine_fuel_rate_g_per_s(eng, df["engine_speed_radps"].to_numpy(),
                                     df["engine_torque_nm"].to_numpy())
     df["fuel_rate_g_per_s"] = fuel
@@ -506,10 +515,8 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
 def fuel_kpis(df: pd.DataFrame, truck: Truck, distance_km: float,
               density_kg_per_l: float | None = None, co2_per_kg: float | None = None) -> dict:
     """Fuel and CO2 totals and per km / per tonne-km from ``fuel_rate_g_per_s``."""
-    from hatsim.physics import engine as eng_mod
-
-    rho = density_kg_per_l or eng_mod.DIESEL_DENSITY_KG_PER_L
-    co2f = co2_per_kg or eng_mod.CO2_PER_KG_DIESEL
+    rho = density_kg_per_l or DIESEL_DENSITY_KG_PER_L
+    co2f = co2_per_kg or CO2_PER_KG_DIESEL
     g = float(np.sum(df["fuel_rate_g_per_s"].to_numpy() * df["dt_s"].to_numpy()))
     km = max(distance_km, 1e-9)
     payload_t = truck.trailer.payload_kg / 1000.0

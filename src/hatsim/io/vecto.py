@@ -120,6 +120,14 @@ def _read_csv(path: Path, ncols: int, names: tuple[str, ...], *, min_rows: int =
     return _Csv(path, header or [], np.asarray(rows, float).reshape(-1, ncols), lines)
 
 
+def _non_negative(csv: _Csv, col: int, name: str, why: str) -> None:
+    bad = np.flatnonzero(csv.data[:, col] < 0)
+    if bad.size:
+        raise HatsimInputError(f"line {csv.lines[bad[0]]}, column {name}: "
+                               f"{csv.data[bad[0], col]:g} is negative{why}",
+                               source=str(csv.path), field=name)
+
+
 def _increasing(csv: _Csv, col: int, name: str, strict: bool = True) -> None:
     x = csv.data[:, col]
     bad = np.flatnonzero(np.diff(x) <= 0 if strict else np.diff(x) < 0)
@@ -235,10 +243,7 @@ def read_vmap(path: str | Path) -> FuelMap:
     path = Path(path)
     names = ("engine speed [rpm]", "torque [Nm]", "fuel consumption [g/h]")
     c = _read_csv(path, 3, names, min_rows=4)
-    bad = np.flatnonzero(c.data[:, 2] < 0)
-    if bad.size:
-        raise HatsimInputError(f"line {c.lines[bad[0]]}, column {names[2]}: "
-                               f"{c.data[bad[0], 2]:g} is negative", source=str(path))
+    _non_negative(c, 2, names[2], "")
     return FuelMap(c.data[:, 0].copy(), c.data[:, 1].copy(), c.data[:, 2].copy(), path)
 
 
@@ -263,11 +268,7 @@ def read_vtlm(path: str | Path) -> LossMap:
     path = Path(path)
     names = ("input speed [rpm]", "input torque [Nm]", "torque loss [Nm]")
     c = _read_csv(path, 3, names, min_rows=4)
-    bad = np.flatnonzero(c.data[:, 2] < 0)
-    if bad.size:
-        raise HatsimInputError(f"line {c.lines[bad[0]]}, column {names[2]}: "
-                               f"{c.data[bad[0], 2]:g} is negative (losses are positive)",
-                               source=str(path), field=names[2])
+    _non_negative(c, 2, names[2], " (losses are positive)")
     return LossMap(c.data[:, 0].copy(), c.data[:, 1].copy(), c.data[:, 2].copy(), path)
 
 
