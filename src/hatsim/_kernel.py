@@ -358,10 +358,14 @@ def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab):
 
 
 @njit(cache=True)
-def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v, acc_max,
+def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_d, acc_v, acc_max,
                acc_min, cda_v, cda_t, fl_w, fl_t, dr_w, dr_t, ratios, wg, tg, tab, awg, atg,
                atab, w_up_t, w_up_T, w_dn_t, w_dn_T, sp, plan_s, plan_f, geom, out):
-    """Simulate the whole route; fill ``out`` row by row and return the number of rows."""
+    """Simulate the whole route; fill ``out`` row by row and return the number of rows.
+
+    ``vt_g`` is the target speed per sample; ``vt_env`` the target the look-ahead plans for
+    (the target plus the allowed overspeed where the road falls there), from which the
+    envelopes ``eb``, ``ec`` were built."""
     n_max = out.shape[0]
     s_end = sg[sg.size - 1]
     m = P[P_MASS]
@@ -466,9 +470,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
         if t + dt > P[P_T_END_MAX]:
             break
         # ---------------------------------------------------------------- driver
-        e_b = envelope_at(s, i, sg, eb, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
+        e_b = envelope_at(s, i, sg, eb, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
                           stop_done)
-        e_c = envelope_at(s, i, sg, ec, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], False,
+        e_c = envelope_at(s, i, sg, ec, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], False,
                           stop_done)
         a_hi = interp1(v, acc_v, acc_max)
         a_lo = interp1(v, acc_v, acc_min)
@@ -480,7 +484,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
             j = bind[min(i + 1, sg.size - 1)]
             latched = True
             lat_s = sg[j]
-            lat_v = vt_g[j] if stop_g[j] <= 0 else 0.0
+            lat_v = vt_env[j] if stop_g[j] <= 0 else 0.0
         # brake phase: starts on the braking curve, holds until no lower target binds
         # (only an envelope below the target binds: above the target is the overspeed rule's)
         if v > e_b + 1e-3 and e_b < vt - 1e-6:
@@ -498,7 +502,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, stop_g, eb, ec, bind, d0_v, d0_d, acc_v
             mode = MODE_BRAKE
             ds_p = max(v * dt, 1e-3)
             e_next = envelope_at(min(s + ds_p, s_end), seg_index(min(s + ds_p, s_end), sg),
-                                 sg, eb, vt_g, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
+                                 sg, eb, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
                                  stop_done)
             a_cmd = (e_next * e_next - v * v) / (2.0 * ds_p)
             a_cmd = min(max(a_cmd, 3.0 * a_lo), 0.0)

@@ -422,7 +422,11 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     vt, stop = kernel_route(route, driver.cruise_speed_mps)
     acc = np.asarray(driver.accel_table, float)
     d0_v, d0_d = brake_distance_table(acc)
-    eb, ec, bind = K.brake_envelope(route.distance_m.astype(float), vt, stop, d0_v, d0_d,
+    # the look-ahead plans for a lower target plus the overspeed the driver may keep where the
+    # road falls at that point (VECTO's LookAhead, notes §3.3 step 2)
+    downhill = (route.grade < 0) & (vt > driver.overspeed_min_speed_mps) & (stop <= 0)
+    vt_env = np.ascontiguousarray(vt + np.where(downhill, driver.overspeed_mps, 0.0))
+    eb, ec, bind = K.brake_envelope(route.distance_m.astype(float), vt_env, stop, d0_v, d0_d,
                                     driver.lookahead_decel_mps2)
     moving_speed = max(min(driver.cruise_speed_mps, float(np.max(vt))), 1.0)
     P[K.P_T_END_MAX] = 20.0 * route.length_m / moving_speed + float(np.sum(stop)) + 600.0
@@ -438,7 +442,7 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     c = np.ascontiguousarray
     arrays = dict(
         P=P, sg=c(route.distance_m, float), zg=c(route.elevation_m, float),
-        grade_g=c(route.grade, float), vt_g=vt, stop_g=stop, eb=eb, ec=ec, bind=bind,
+        grade_g=c(route.grade, float), vt_g=vt, vt_env=vt_env, stop_g=stop, eb=eb, ec=ec, bind=bind,
         d0_v=d0_v, d0_d=d0_d, acc_v=c(acc[:, 0]), acc_max=c(acc[:, 1]), acc_min=c(acc[:, 2]),
         cda_v=cda_v, cda_t=cda_t, fl_w=c(fl_w), fl_t=c(fl_t), dr_w=c(dr_w), dr_t=c(dr_t),
         ratios=np.array([g.ratio for g in dlin.gears], float),
