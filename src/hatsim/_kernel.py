@@ -44,8 +44,9 @@ curve_torque = _jit(_eng.curve_torque)
  P_T_INTERRUPT, P_T_MIN_SHIFT, P_RESERVE, P_START_GEAR, P_W_SLIP, P_CLUTCH_LOSS,
  P_EM_ON, P_EM_TMAX, P_EM_PMAX, P_EM_WMAX, P_EM_RATIO, P_EM_ETA_DRIVE, P_EM_ETA_ELEC,
  P_DT_MAX, P_DS_MAX, P_KP, P_KI, P_LAC_ON, P_LAC_DEC, P_LAC_VMIN, P_OVERSPEED,
- P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V) = range(49)
-N_PARAMS = 49
+ P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V,
+ P_T_SHIFT_CHECK) = range(50)
+N_PARAMS = 50
 
 # strategy kinds
 STRAT_NONE = 0
@@ -183,6 +184,43 @@ def axle_loads_at(P, geom, th, accel, f_aero):
     nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6], geom[7],
                     geom[8], geom[9], th, accel, f_aero - d2, d2, P[P_AERO_H], P[P_G], 0.0)
     return nn[0], nn[1], nn[2]
+
+
+@njit(cache=True)
+def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, ratios, wg,
+                       tg, tab, awg, atg, atab):
+    """Drive-axle force when the engine sits on a torque limit.
+
+    Solves g(F) = T_in(F) + I k a(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in, where
+    T_in(F) is the gearbox input torque for wheel force F (the loss tables) and t_target the
+    limit torque less the auxiliaries: the engine's flywheel (I k, k = i_axle i_gear / r)
+    takes or gives I k a as the truck accelerates. ``f_0`` is the demanded force and ``g_0``
+    its excess over the limit. Secant steps from a lossless first guess; the tables are
+    piecewise linear, so two or three evaluations of T_in suffice.
+
+    Returns (F, T_in(F), axle input torque at F).
+    """
+    kk = P[P_AXLE_RATIO] * ratios[gear] / P[P_R2]
+    slope = 1.0 / kk + i_k / m_in
+    f_a = f_0
+    g_a = g_0
+    f_b = f_a - g_a / slope
+    t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab)
+    g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
+    for _it in range(6):
+        if abs(g_b) < 1e-6:
+            break
+        d = g_b - g_a
+        if d == 0.0:
+            break
+        f_new = f_b - g_b * (f_b - f_a) / d
+        f_a = f_b
+        g_a = g_b
+        f_b = f_new
+        t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg,
+                                         atab)
+        g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
+    return f_b, t_in, t_ax
 
 
 @njit(cache=True)
@@ -391,6 +429,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     a_prev = 0.0
     integ = 0.0
     t_last_shift = -1e9
+    t_next_check = 0.0
     shift_left = 0.0
     shift_target = gear
     stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
@@ -472,19 +511,19 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         # ---------------------------------------------------------------- driver
         e_b = envelope_at(s, i, sg, eb, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], True,
                           stop_done)
-        e_c = envelope_at(s, i, sg, ec, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], False,
-                          stop_done)
         a_hi = interp1(v, acc_v, acc_max)
         a_lo = interp1(v, acc_v, acc_min)
         # look-ahead coasting latch
         if latched and s >= lat_s - 1e-6:
             latched = False
-        if (not latched) and P[P_LAC_ON] > 0 and v >= P[P_LAC_VMIN] and v > e_c + 1e-3 \
-                and e_c < vt - 1e-6:
-            j = bind[min(i + 1, sg.size - 1)]
-            latched = True
-            lat_s = sg[j]
-            lat_v = vt_env[j] if stop_g[j] <= 0 else 0.0
+        if (not latched) and P[P_LAC_ON] > 0 and v >= P[P_LAC_VMIN]:
+            e_c = envelope_at(s, i, sg, ec, vt_env, stop_g, d0_v, d0_d, P[P_LAC_DEC], False,
+                              stop_done)
+            if v > e_c + 1e-3 and e_c < vt - 1e-6:
+                j = bind[min(i + 1, sg.size - 1)]
+                latched = True
+                lat_s = sg[j]
+                lat_v = vt_env[j] if stop_g[j] <= 0 else 0.0
         # brake phase: starts on the braking curve, holds until no lower target binds
         # (only an envelope below the target binds: above the target is the overspeed rule's)
         if v > e_b + 1e-3 and e_b < vt - 1e-6:
@@ -567,7 +606,10 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         f2_req = f_req - f3
         in_shift = shift_left > 0.0
         # gear choice before the step (not while standing still or shifting)
-        allow = (t - t_last_shift) >= P[P_T_MIN_SHIFT]
+        # the shift rules run every P_T_SHIFT_CHECK seconds (emergency shifts every step)
+        allow = (t - t_last_shift) >= P[P_T_MIN_SHIFT] and t >= t_next_check
+        if allow:
+            t_next_check = t + P[P_T_SHIFT_CHECK]
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
             g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
                                 fl_w, fl_t, wg, tg, tab, awg, atg, atab, allow)
@@ -639,18 +681,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             f2 = f2_req
             if t_e > t_full or t_e < t_drag:
                 t_lim = t_full if t_e > t_full else t_drag
-                # solve m_in a = F2(T_lim - T_aux - I k a) + F3 - F_res - F_brake (F_brake = 0)
-                # (Newton steps with the flywheel's equivalent mass I k^2 as the derivative)
-                m_fly = I_e * k_fly * k_fly
-                a = a_cmd
-                for _it in range(3):
-                    t_c = t_lim - t_aux - I_e * k_fly * a
-                    f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
-                                             atab)
-                    a = (f2 + m_fly * a + f3 - f_res) / (m_in + m_fly)
-                t_c = t_lim - t_aux - I_e * k_fly * a
-                f2 = tractor_wheel_force(P, t_c, v_t2, gear, ratios, wg, tg, tab, awg, atg,
-                                         atab)
+                f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim, t_lim - t_aux,
+                                                       I_e * k_fly, m_in, f3, f_res, v_t2, gear,
+                                                       ratios, wg, tg, tab, awg, atg, atab)
                 if t_lim == t_full:
                     limited = 1
                 else:
@@ -666,8 +699,6 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                         mode = MODE_BRAKE
                     else:
                         mode = MODE_COAST
-                t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
-                                                    awg, atg, atab)
             # clutch disengage when stopping and the engine would fall below idle
             if (mode == MODE_BRAKE or mode == MODE_COAST or a_cmd <= 0.0) and (
                     v < P[P_STOP_CLUTCH_V] or gear == 0) and w_in < P[P_W_IDLE]:

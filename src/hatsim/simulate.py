@@ -92,6 +92,9 @@ class SimOptions(Model):
     clutch_loss: bool = True
     """Launch clutch slip dissipates T (w_engine - w_gearbox); False conserves power (VECTO)."""
     aero_trailer_share: bounded(0, 1) = 0.5
+    shift_check_interval_s: bounded(0, 2) = 0.1
+    """How often the gearbox controller evaluates its up/downshift rules [s] (a TCU's cycle;
+    emergency shifts at the engine's speed limits are checked every step)."""
     min_shift_interval_s: bounded(0, 20) | None = None
     """Overrides the driveline's minimum time between shift starts when given [s]."""
     max_rows: Annotated[int, Field(ge=1000, le=50_000_000)] = 5_000_000
@@ -392,6 +395,7 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     P[K.P_T_INTERRUPT] = dlin.shift_interruption_s
     P[K.P_T_MIN_SHIFT] = (options.min_shift_interval_s if options.min_shift_interval_s
                           is not None else dlin.min_shift_interval_s)
+    P[K.P_T_SHIFT_CHECK] = options.shift_check_interval_s
     P[K.P_RESERVE] = dlin.torque_reserve
     P[K.P_START_GEAR] = dlin.start_gear
     P[K.P_CLUTCH_LOSS] = 1.0 if options.clutch_loss else 0.0
