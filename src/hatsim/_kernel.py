@@ -16,10 +16,39 @@ round-off: engine + motor = kinetic + potential + aero + rolling + brake + losse
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
+
+
+def _drop_stale_cache() -> None:
+    """Delete this module's numba cache when any source compiled into it has changed.
+
+    numba keys a function's cache on its own file only; the physics helpers inlined here
+    live in other files, and an edit to one of them would otherwise run stale machine code
+    until ``_kernel.py`` itself changed. A digest of all those sources, kept beside the
+    cache, detects that. Best effort: an unwritable cache directory changes nothing.
+    """
+    here = Path(__file__).resolve().parent
+    sources = [Path(__file__).resolve()] + sorted((here / "physics").glob("*.py"))
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+    cache = here / "__pycache__"
+    stamp = cache / "_kernel.sources.sha256"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for f in cache.glob("_kernel.*.nb[ic]"):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
 
 from hatsim.physics import axles as _axles
 from hatsim.physics import driveline as _dl
@@ -31,11 +60,15 @@ from hatsim.physics.powerbalance import electric_power, em_shaft_power
 # loads and powerbalance are register_jitable (their own source compiles here); the other
 # physics modules are compiled here or ship their compiled twins
 _jit = njit(cache=True)
+# small helpers are inlined into their callers at numba-IR level: a call between separately
+# compiled functions passes every array as a struct and costs tens of ns, more than the
+# helper's own work
+_inl = njit(cache=True, inline="always")
 
-axle_loads = _jit(_axles.axle_loads)
-bilinear = _dl.bilinear_jit
-inverse_torque = _dl.inverse_torque_jit
-curve_torque = _jit(_eng.curve_torque)
+axle_loads = _inl(_axles.axle_loads)
+bilinear = _inl(_dl.bilinear)
+inverse_torque = _inl(_dl.inverse_torque)
+curve_torque = _inl(_eng.curve_torque)
 
 # ---- indices into the scalar parameter vector P -------------------------------------------
 (P_MASS, P_MRED, P_G, P_RHO, P_RR_A1, P_RR_B1, P_RR_A2, P_RR_B2, P_RR_A3, P_RR_B3,
@@ -68,7 +101,7 @@ MODE_SHIFT = 4
 N_OUT = 38
 
 
-@njit(cache=True)
+@_inl
 def interp1(x, xs, ys):
     """Linear interpolation, constant outside (scalar)."""
     n = xs.size
@@ -81,7 +114,7 @@ def interp1(x, xs, ys):
     return ys[i] + f * (ys[i + 1] - ys[i])
 
 
-@njit(cache=True)
+@_inl
 def seg_index(s, sg):
     """Index i of the route sample with sg[i] <= s < sg[i+1] (clamped)."""
     i = np.searchsorted(sg, s, side="right") - 1
@@ -92,7 +125,7 @@ def seg_index(s, sg):
     return i
 
 
-@njit(cache=True)
+@_inl
 def envelope_step(v_next, ds, d0_v, d0_d, lac_dec, is_brake):
     """Highest speed ds before a point where the speed must be v_next: braking along the
     acceleration-limit curve (D0(v) = D0(v_next) + ds) or coasting at ``lac_dec``."""
@@ -133,7 +166,7 @@ def brake_envelope(sg, vt, stop, d0_v, d0_d, lac_dec):
     return eb, ec, bind
 
 
-@njit(cache=True)
+@_inl
 def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_done):
     """Envelope speed at distance s inside segment i (see :func:`brake_envelope`); a stop at
     sample i that has been served (i <= stop_done) no longer binds."""
@@ -145,13 +178,13 @@ def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_don
     return min(lim, envelope_step(env[i + 1], sg[i + 1] - s, d0_v, d0_d, lac_dec, is_brake))
 
 
-@njit(cache=True)
+@_inl
 def gear_in_torque(tg, tab, g, wg, w_in, t_out):
     """Gearbox input torque for gear g at input speed w_in and output torque t_out."""
     return bilinear(wg, tg[g], tab[g], w_in, t_out)
 
 
-@njit(cache=True)
+@_inl
 def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
     """Wheel force f2 of the drive axle -> (gearbox input torque, axle input torque) [N m]."""
     r2 = P[P_R2]
@@ -164,7 +197,7 @@ def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
     return t_in, t_ax_in
 
 
-@njit(cache=True)
+@_inl
 def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
     """Gearbox input torque -> wheel force of the drive axle (inverse of the loss maps)."""
     r2 = P[P_R2]
@@ -176,7 +209,7 @@ def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab
     return t_wheel / r2
 
 
-@njit(cache=True)
+@_inl
 def axle_loads_at(P, geom, th, accel, f_aero):
     """N1, N2, N3 [N] of the truck on angle th, accelerating, with drag f_aero split by
     P_AERO_SHARE (tractor / trailer)."""
@@ -223,7 +256,7 @@ def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, 
     return f_b, t_in, t_ax
 
 
-@njit(cache=True)
+@_inl
 def em_limits(P, v_t3):
     """Trailer motor: (max wheel force driving, max wheel force braking >= 0, w_motor)."""
     if P[P_EM_ON] <= 0:
@@ -241,7 +274,7 @@ def em_limits(P, v_t3):
     return f_drive, f_brake, wm
 
 
-@njit(cache=True)
+@_inl
 def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_min, mode):
     """The strategy hook: trailer wheel force the e-axle should give this step [N].
 
@@ -344,13 +377,13 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     return g
 
 
-@njit(cache=True)
+@_inl
 def _side(w, t, wa, ta, wb, tb):
     # > 0 when (w, t) lies left of / above the directed segment a -> b
     return (wb - wa) * (t - ta) - (tb - ta) * (w - wa)
 
 
-@njit(cache=True)
+@_inl
 def below_line(w, t, ws, ts):
     """True when (w, t) lies left of/above the downshift polyline or below its first speed."""
     if w < ws[0]:
@@ -365,7 +398,7 @@ def below_line(w, t, ws, ts):
     return False
 
 
-@njit(cache=True)
+@_inl
 def above_line(w, t, ws, ts):
     """True when (w, t) lies right of/below the upshift polyline or beyond its last speed."""
     if w > ws[ws.size - 1]:

@@ -32,6 +32,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 from scipy.spatial import Delaunay
+from threadpoolctl import ThreadpoolController
 
 from hatsim.errors import HatsimInputError
 
@@ -177,6 +178,24 @@ inverse_torque_jit = numba.njit(cache=True)(inverse_torque)
 # Triangulated (Delaunay) linear interpolation, as VECTO does for loss and fuel maps
 # --------------------------------------------------------------------------------------------
 
+_BLAS = None
+
+
+def _single_threaded_blas():
+    """Context limiting BLAS/LAPACK to one thread.
+
+    ``find_simplex`` builds each triangle's barycentric transform with tiny LAPACK calls;
+    OpenBLAS then keeps its worker threads spinning, and with two processes on two cores
+    (pytest-xdist, batch runs) the spinners starve the point walk: measured 0.025 s alone
+    against 6 s side by side. Threads never help on 3x3 systems, so they are switched off
+    here, for this call only.
+    """
+    global _BLAS
+    if _BLAS is None:
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=1, user_api="blas")
+
+
 def delaunay_linear(tri, values, query_xy, tol=1e-9):
     """Value of the plane through the enclosing Delaunay triangle; NaN outside the hull.
 
@@ -208,7 +227,8 @@ def delaunay_linear(tri, values, query_xy, tol=1e-9):
     shape = q.shape[:-1]
     q = q.reshape(-1, 2)
     out = np.full(q.shape[0], np.nan)
-    simplex = tri.find_simplex(q, tol=tol)
+    with _single_threaded_blas():
+        simplex = tri.find_simplex(q, tol=tol)
     ok = simplex >= 0
     if np.any(ok):
         s = simplex[ok]
