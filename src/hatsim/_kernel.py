@@ -676,7 +676,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             a_roll = (f3 - f_res) / m_in
             if want_brake:
                 f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
-            elif v + a_roll * dt > max(v_upper, e_b) + 0.01 or a_roll > a_hi:
+            elif (a_roll > 0.0 and v + a_roll * dt > max(v_upper, e_b) + 0.01) or a_roll > a_hi:
                 a_t = min(max(v_upper, e_b) - v, 0.0) / dt if v > max(v_upper, e_b) else 0.0
                 a_t = min(a_t, a_hi)
                 f_brake = max(0.0, f3 - f_res - m_in * a_t)
@@ -722,8 +722,12 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 else:
                     # engine on its drag curve: coast, or brake for the rest
                     a_coast = (f2 + f3 - f_res) / m_in
+                    # above the allowed speed the driver coasts back along the drag curve;
+                    # it brakes only if coasting would raise the speed beyond the allowed
+                    # value (VECTO notes, Sects. 3.3-3.4)
                     if mode == MODE_BRAKE or a_coast > a_cmd and (
-                            v + a_coast * dt > v_upper + 1e-3 or want_brake):
+                            (a_coast > 0.0 and v + a_coast * dt > v_upper + 1e-3)
+                            or want_brake):
                         # brake so that the commanded deceleration is met
                         a_goal = a_cmd
                         if not want_brake and mode != MODE_BRAKE:

@@ -212,3 +212,28 @@ def test_bad_options_and_driver_name_field():
         simulate(preset("generic_40t"), flat(), "none", driver={"cruise_speed_mps": 0.0})
     with pytest.raises(HatsimInputError, match="unknown strategy 'ecms2'"):
         simulate(preset("generic_40t"), flat(), "ecms2")
+
+
+def test_downhill_overspeed_capped_then_coasts_back_without_braking():
+    # VECTO notes 3.4: downhill the truck may run to target + 5 km/h (brakes hold that cap);
+    # back on the flat it aims at the target again and, as that asks for less than the drag
+    # power, coasts back along the drag curve instead of braking
+    truck = preset("generic_40t")
+    s = np.arange(0.0, 7001.0, 10.0)
+    grade = np.where((s >= 2000) & (s < 3500), -0.03, 0.0)
+    route = Route.from_grade(s, grade)
+    drv = Driver(cruise_speed_mps=80 / 3.6)
+    df = simulate(truck, route, "none", drv).df
+    v = df["speed_mps"].to_numpy() * 3.6
+    x = df["distance_m"].to_numpy()
+    e_brake = df["brake_power_w"].to_numpy() * df["dt_s"].to_numpy()
+    down = (x > 2000) & (x < 3500)
+    assert v[down].max() == pytest.approx(85.0, abs=0.3)
+    assert e_brake[down].sum() > 1e5                  # the cap is held by the brakes
+    after = (x > 3510) & (x < 6900)
+    assert v[after][0] > 83.0                          # still above the target...
+    assert e_brake[after].sum() == pytest.approx(0.0, abs=1.0)   # ...but no braking
+    back = np.flatnonzero(after & (v < 80.05))
+    assert back.size and x[back[0]] < 6000            # back at the target by coasting
+    mode = df["driver_mode"].to_numpy()
+    assert np.all(mode[after & (v > 81.0)] == 2)       # coasting (engine on drag) meanwhile
