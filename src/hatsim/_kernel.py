@@ -69,6 +69,7 @@ axle_loads = _inl(_axles.axle_loads)
 bilinear = _inl(_dl.bilinear)
 inverse_torque = _inl(_dl.inverse_torque)
 curve_torque = _inl(_eng.curve_torque)
+dynamic_full_load_power = _inl(_eng.dynamic_full_load_power)
 
 # ---- indices into the scalar parameter vector P -------------------------------------------
 (P_MASS, P_MRED, P_G, P_RHO, P_RR_A1, P_RR_B1, P_RR_A2, P_RR_B2, P_RR_A3, P_RR_B3,
@@ -78,8 +79,13 @@ curve_torque = _inl(_eng.curve_torque)
  P_EM_ON, P_EM_TMAX, P_EM_PMAX, P_EM_WMAX, P_EM_RATIO, P_EM_ETA_DRIVE, P_EM_ETA_ELEC,
  P_DT_MAX, P_DS_MAX, P_KP, P_KI, P_LAC_ON, P_LAC_DEC, P_LAC_VMIN, P_OVERSPEED,
  P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V,
- P_T_SHIFT_CHECK) = range(50)
-N_PARAMS = 50
+ P_T_SHIFT_CHECK, P_PT1_ON, P_RET, P_RET_RATIO) = range(53)
+N_PARAMS = 53
+
+# retarder positions (P_RET)
+RET_NONE = 0
+RET_SECONDARY = 1
+RET_PRIMARY = 2
 
 # strategy kinds
 STRAT_NONE = 0
@@ -97,8 +103,8 @@ MODE_SHIFT = 4
 (O_T, O_DT, O_S, O_V, O_VT, O_A, O_GRADE, O_Z, O_GEAR, O_CLUTCH, O_WE, O_TE, O_PE, O_PAUX,
  O_PFLY, O_TEM, O_PEM, O_PEM_EL, O_PBRAKE, O_PAERO, O_PROLL, O_PGRADE, O_PKIN, O_PLGB,
  O_PLAX, O_PLEM, O_PLCL, O_PSLIP, O_N1, O_N2, O_N3, O_E2, O_E3, O_TRAC, O_LIMITED, O_MODE,
- O_F2, O_F3) = range(38)
-N_OUT = 38
+ O_F2, O_F3, O_PLRET) = range(39)
+N_OUT = 39
 
 
 @_inl
@@ -184,8 +190,20 @@ def gear_in_torque(tg, tab, g, wg, w_in, t_out):
     return bilinear(wg, tg[g], tab[g], w_in, t_out)
 
 
+@njit(cache=True)
+def retarder_torque(P, w_shaft, ret_w, ret_t):
+    """Retarder drag torque on the shaft it sits on [N m] at that shaft's speed [rad/s]: the
+    rotor turns ratio times faster and its loss torque acts ratio times on the shaft.
+    Compiled on its own, not inlined (see :func:`dynamic_full_load_torque`)."""
+    if P[P_RET] <= 0 or w_shaft <= 0.0:
+        return 0.0
+    q = P[P_RET_RATIO]
+    return q * interp1(q * w_shaft, ret_w, ret_t)
+
+
 @_inl
-def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
+def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab, t_ret_out,
+                        t_ret_in):
     """Wheel force f2 of the drive axle -> (gearbox input torque, axle input torque) [N m]."""
     r2 = P[P_R2]
     ia = P[P_AXLE_RATIO]
@@ -193,20 +211,49 @@ def tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
     t_wheel = f2 * r2
     w_ax = w_wheel * ia
     t_ax_in = bilinear(awg, atg, atab, w_ax, t_wheel)
-    t_in = gear_in_torque(tg, tab, gear, wg, w_ax * ratios[gear], t_ax_in)
-    return t_in, t_ax_in
+    # a retarder's drag: t_ret_out on the gearbox output (secondary), t_ret_in[gear] on its
+    # input (primary), both evaluated once per step (:func:`retarder_torque`)
+    t_in = gear_in_torque(tg, tab, gear, wg, w_ax * ratios[gear], t_ax_in + t_ret_out)
+    return t_in + t_ret_in[gear], t_ax_in
 
 
 @_inl
-def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab):
+def tractor_wheel_force(P, t_in, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab, t_ret_out,
+                        t_ret_in):
     """Gearbox input torque -> wheel force of the drive axle (inverse of the loss maps)."""
     r2 = P[P_R2]
     ia = P[P_AXLE_RATIO]
     w_ax = v_t2 / r2 * ia
     w_in = w_ax * ratios[gear]
-    t_ax_in = inverse_torque(wg, tg[gear], tab[gear], w_in, t_in)
+    t_ax_in = inverse_torque(wg, tg[gear], tab[gear], w_in, t_in - t_ret_in[gear]) - t_ret_out
     t_wheel = inverse_torque(awg, atg, atab, w_ax, t_ax_in)
     return t_wheel / r2
+
+
+@njit(cache=True)
+def retarder_step(P, w_ax, ratios, ret_w, ret_t, t_ret):
+    """Fill t_ret[:n_gears] with a primary retarder's drag on the gearbox input per gear and
+    t_ret[n_gears] with a secondary one's on the gearbox output, at cardan speed w_ax [N m]."""
+    ng = ratios.size
+    t_ret[:] = 0.0
+    if P[P_RET] == RET_PRIMARY:
+        for g in range(ng):
+            t_ret[g] = retarder_torque(P, w_ax * ratios[g], ret_w, ret_t)
+    elif P[P_RET] == RET_SECONDARY:
+        t_ret[ng] = retarder_torque(P, w_ax, ret_w, ret_t)
+
+
+@njit(cache=True)
+def retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t):
+    """Drive-axle force [N, <= 0] of a secondary retarder's drag while the gearbox is in
+    neutral (the cardan shaft still turns with the wheels), through the axle's losses."""
+    if P[P_RET] != RET_SECONDARY:
+        return 0.0
+    w_ax = v_t2 / P[P_R2] * P[P_AXLE_RATIO]
+    t_r = retarder_torque(P, w_ax, ret_w, ret_t)
+    if t_r <= 0.0:
+        return 0.0
+    return inverse_torque(awg, atg, atab, w_ax, -t_r) / P[P_R2]
 
 
 @_inl
@@ -221,7 +268,7 @@ def axle_loads_at(P, geom, th, accel, f_aero):
 
 @njit(cache=True)
 def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, ratios, wg,
-                       tg, tab, awg, atg, atab):
+                       tg, tab, awg, atg, atab, t_ret_out, t_ret_in):
     """Drive-axle force when the engine sits on a torque limit.
 
     Solves g(F) = T_in(F) + I k a(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in, where
@@ -238,7 +285,8 @@ def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, 
     f_a = f_0
     g_a = g_0
     f_b = f_a - g_a / slope
-    t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab)
+    t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab,
+                                     t_ret_out, t_ret_in)
     g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
     for _it in range(6):
         if abs(g_b) < 1e-6:
@@ -251,7 +299,7 @@ def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, 
         g_a = g_b
         f_b = f_new
         t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg,
-                                         atab)
+                                         atab, t_ret_out, t_ret_in)
         g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
     return f_b, t_in, t_ax
 
@@ -283,7 +331,8 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_
     kind : int
         STRAT_NONE (0: no e-axle force), STRAT_PAPER (1: the engine holds the flat-road power
         sp[0] [W at the wheels] at the reference speed, the motor gives the rest of the demand,
-        Eqs. 16-20; below the speed sp[1] the engine alone drives), STRAT_PLAN (2: a force planned over distance, e.g. by dynamic programming
+        Eqs. 16-20; below the speed sp[1] the engine alone drives), STRAT_PLAN (2: a force
+        planned over distance, e.g. by dynamic programming
         over the road ahead, interpolated from (plan_s, plan_f)).
     sp : array
         Strategy parameters.
@@ -309,7 +358,7 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_
 
 @njit(cache=True)
 def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, fl_w, fl_t,
-                wg, tg, tab, awg, atg, atab, allow_normal):
+                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
@@ -335,7 +384,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         return gear
     # the current gear's operating point, shared by the down- and upshift tests
     t_cur, _ = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab, awg, atg,
-                                      atab)
+                                      atab, t_ret_out, t_ret_in)
     # downshift while below the downshift line
     g = gear
     t = t_cur
@@ -343,7 +392,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         w = w_wheel_ax * ratios[g]
         if g != gear:
             t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
-                                          atab)
+                                          atab, t_ret_out, t_ret_in)
         if below_line(w, t, w_dn_t, w_dn_T):
             g -= 1
         else:
@@ -356,7 +405,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         w = w_wheel_ax * ratios[g]
         if g != gear:
             t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
-                                          atab)
+                                          atab, t_ret_out, t_ret_in)
         if above_line(w, t, w_up_t, w_up_T):
             g += 1
         else:
@@ -369,7 +418,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         w = w_wheel_ax * ratios[gn]
         if w >= P[P_W_IDLE] * 1.0:
             t, _ = tractor_engine_side(P, f2_req, v_t2, gn, ratios, wg, tg, tab, awg, atg,
-                                          atab)
+                                          atab, t_ret_out, t_ret_in)
             t_e = t + P[P_P_AUX] / max(w, 1.0)
             t_full = curve_torque(w, fl_w, fl_t)
             if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full:
@@ -414,13 +463,14 @@ def above_line(w, t, ws, ts):
 
 
 @njit(cache=True)
-def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab):
+def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in):
     """Highest gear whose full load at the clutch-slip speed gives f_need with reserve."""
     ng = ratios.size
     w_slip = P[P_W_SLIP]
     for g in range(ng - 1, -1, -1):
         t_avail = (curve_torque(w_slip, fl_w, fl_t) - P[P_P_AUX] / w_slip) * (1.0 - P[P_RESERVE])
-        f = tractor_wheel_force(P, t_avail, 0.01, g, ratios, wg, tg, tab, awg, atg, atab)
+        f = tractor_wheel_force(P, t_avail, 0.01, g, ratios, wg, tg, tab, awg, atg, atab,
+                                t_ret_out, t_ret_in)
         # require the launch speed 2 m/s to be reachable above the slip threshold in this gear
         w_at_2 = 2.0 / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
         if f >= f_need and w_at_2 >= w_slip:
@@ -429,14 +479,26 @@ def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab):
 
 
 @njit(cache=True)
+def dynamic_full_load_torque(t_full, w, p_prev, dt_prev, pt1_w, pt1_tau, p_floor):
+    """Full-load torque [N m] at speed w on the dynamic (PT1) full load, from the stationary
+    ``t_full`` (see :func:`hatsim.physics.engine.dynamic_full_load_power`). Compiled as its
+    own function, not inlined: the loop runs faster when code it rarely needs stays out."""
+    return dynamic_full_load_power(t_full * w, p_prev, dt_prev, interp1(w, pt1_w, pt1_tau),
+                                   p_floor) / w
+
+
+@njit(cache=True)
 def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_d, acc_v, acc_max,
                acc_min, cda_v, cda_t, fl_w, fl_t, dr_w, dr_t, ratios, wg, tg, tab, awg, atg,
-               atab, w_up_t, w_up_T, w_dn_t, w_dn_T, sp, plan_s, plan_f, geom, out):
+               atab, w_up_t, w_up_T, w_dn_t, w_dn_T, sp, plan_s, plan_f, geom, pt1_w, pt1_tau,
+               ret_w, ret_t, out):
     """Simulate the whole route; fill ``out`` row by row and return the number of rows.
 
     ``vt_g`` is the target speed per sample; ``vt_env`` the target the look-ahead plans for
     (the target plus the allowed overspeed where the road falls there), from which the
-    envelopes ``eb``, ``ec`` were built."""
+    envelopes ``eb``, ``ec`` were built. ``pt1_w`` [rad/s], ``pt1_tau`` [s]: the PT1 time
+    constant of the dynamic full load (used when P[P_PT1_ON] > 0). ``ret_w`` [rad/s],
+    ``ret_t`` [N m]: the retarder's rotor loss curve (used when P[P_RET] > 0)."""
     n_max = out.shape[0]
     s_end = sg[sg.size - 1]
     m = P[P_MASS]
@@ -450,6 +512,16 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     ia = P[P_AXLE_RATIO]
     kind = int(P[P_STRATEGY])
     slip_on = P[P_SLIP_ON] > 0
+    pt1_on = P[P_PT1_ON] > 0
+    # retarder drag of the step: per gear on the gearbox input (primary, t_ret_in[g]) or on
+    # its output (secondary, t_ret_out); zero without a retarder
+    ret_kind = int(P[P_RET])
+    t_ret_in = np.zeros(ratios.size + 1)
+    t_ret_out = 0.0
+    # floor of the dynamic full load: the stationary full-load power at idle (VECTO)
+    p_fl_idle = curve_torque(P[P_W_IDLE], fl_w, fl_t) * P[P_W_IDLE]
+    p_prev = 0.0         # engine power and length of the previous step (PT1 full load)
+    dt_prev = 0.0
 
     t = 0.0
     s = sg[0]
@@ -530,6 +602,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             row[O_PFLY] = p_fly
             row[O_MODE] = MODE_STAND
             row[O_N1], row[O_N2], row[O_N3] = axle_loads_at(P, geom, th, 0.0, 0.0)
+            p_prev = t_e * w_e
+            dt_prev = dt
             k += 1
             continue
 
@@ -637,6 +711,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         # ---------------------------------------------------------------- tractor
         v_t2 = wheel_tangential_speed(v_mid, e2)
         f2_req = f_req - f3
+        if ret_kind != RET_NONE:
+            retarder_step(P, v_t2 / r2 * ia, ratios, ret_w, ret_t, t_ret_in)
+            t_ret_out = t_ret_in[ratios.size]
         in_shift = shift_left > 0.0
         # gear choice before the step (not while standing still or shifting)
         # the shift rules run every P_T_SHIFT_CHECK seconds (emergency shifts every step)
@@ -645,7 +722,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             t_next_check = t + P[P_T_SHIFT_CHECK]
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
             g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
-                                fl_w, fl_t, wg, tg, tab, awg, atg, atab, allow)
+                                fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in,
+                                allow)
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]
@@ -659,7 +737,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 gear = int(P[P_START_GEAR]) - 1
             else:
                 f_need = m_in * min(a_hi, 0.6) + f_res
-                gear = launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab)
+                gear = launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab,
+                                   t_ret_out, t_ret_in)
             clutch = 1
         w_ax = v_t2 / r2 * ia
         f2 = 0.0
@@ -671,15 +750,18 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         limited = 0
         if in_shift:
             mode = MODE_SHIFT
-            # traction interrupted: rolling with F2 = 0, brake only to respect v_upper
+            # traction interrupted: rolling (F2 = a secondary retarder's drag only), brake
+            # only to respect v_upper
             f2 = 0.0
-            a_roll = (f3 - f_res) / m_in
+            if P[P_RET] == RET_SECONDARY:
+                f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
+            a_roll = (f2 + f3 - f_res) / m_in
             if want_brake:
-                f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
             elif (a_roll > 0.0 and v + a_roll * dt > max(v_upper, e_b) + 0.01) or a_roll > a_hi:
                 a_t = min(max(v_upper, e_b) - v, 0.0) / dt if v > max(v_upper, e_b) else 0.0
                 a_t = min(a_t, a_hi)
-                f_brake = max(0.0, f3 - f_res - m_in * a_t)
+                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_t)
             w_goal = w_ax * ratios[shift_target]
             frac = min(dt / shift_left, 1.0)
             w_e_new = w_e + (w_goal - w_e) * frac
@@ -689,9 +771,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 shift_left = 0.0
                 gear = shift_target
         elif clutch == 0:
-            # clutch open (stopping): brakes only
-            f2 = 0.0
-            f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+            # clutch open (stopping): brakes only (and a secondary retarder's drag)
+            f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
+            f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
             w_e_new = P[P_W_IDLE]
         else:
             w_in = w_ax * ratios[gear]
@@ -705,18 +787,22 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             # engine limits at the engine speed, minus aux and flywheel (I dw/dt)
             k_fly = 0.0 if slipping else ia * ratios[gear] / r2
             t_full = curve_torque(w_e_new, fl_w, fl_t)
+            if pt1_on:
+                t_full = dynamic_full_load_torque(t_full, w_e_new, p_prev, dt_prev, pt1_w,
+                                                  pt1_tau, p_fl_idle)
             t_drag = curve_torque(w_e_new, dr_w, dr_t)
             t_aux = p_aux / max(w_e_new, 1.0)
             t_fly_cmd = I_e * k_fly * a_cmd
             t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
-                                                awg, atg, atab)
+                                                awg, atg, atab, t_ret_out, t_ret_in)
             t_e = t_in + t_aux + t_fly_cmd
             f2 = f2_req
             if t_e > t_full or t_e < t_drag:
                 t_lim = t_full if t_e > t_full else t_drag
                 f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim, t_lim - t_aux,
                                                        I_e * k_fly, m_in, f3, f_res, v_t2, gear,
-                                                       ratios, wg, tg, tab, awg, atg, atab)
+                                                       ratios, wg, tg, tab, awg, atg, atab,
+                                                       t_ret_out, t_ret_in)
                 if t_lim == t_full:
                     limited = 1
                 else:
@@ -740,18 +826,18 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             if (mode == MODE_BRAKE or mode == MODE_COAST or a_cmd <= 0.0) and (
                     v < P[P_STOP_CLUTCH_V] or gear == 0) and w_in < P[P_W_IDLE]:
                 clutch = 0
-                f2 = 0.0
+                f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
                 t_in = 0.0
                 t_ax_in = 0.0
                 w_e_new = P[P_W_IDLE]
-                f_brake = max(0.0, f3 - f_res - m_in * a_cmd)
+                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
         # traction limit of the drive axle
         f2_lim = P[P_MU2] * n2
         if f2 > f2_lim:
             f2 = f2_lim
             trac = 1
             t_in, t_ax_in = tractor_engine_side(P, f2, v_t2, gear, ratios, wg, tg, tab,
-                                                awg, atg, atab)
+                                                awg, atg, atab, t_ret_out, t_ret_in)
         elif f2 < -f2_lim:
             f2 = -f2_lim
             trac = 1
@@ -796,13 +882,22 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         w_axin = w_wheel2 * ia
         w_in_m = w_axin * ratios[gear]
         if clutch == 0 or in_shift:
-            p_lax = 0.0
+            # only a secondary retarder turns: the wheels drive it through the axle
+            t_r = retarder_torque(P, w_axin, ret_w, ret_t) if f2 < 0.0 else 0.0
+            p_lret = t_r * w_axin
+            p_lax = -f2 * r2 * w_wheel2 - p_lret
             p_lgb = 0.0
             p_clutch_in = 0.0
             p_lcl = 0.0
         else:
             p_lax = t_ax_in * w_axin - f2 * r2 * w_wheel2
-            p_lgb = t_in * w_in_m - t_ax_in * w_axin
+            if P[P_RET] == RET_SECONDARY:
+                p_lret = retarder_torque(P, w_axin, ret_w, ret_t) * w_axin
+            elif P[P_RET] == RET_PRIMARY:
+                p_lret = retarder_torque(P, w_in_m, ret_w, ret_t) * w_in_m
+            else:
+                p_lret = 0.0
+            p_lgb = t_in * w_in_m - t_ax_in * w_axin - p_lret
             if clutch == 1:
                 w_e_new = P[P_W_SLIP]
                 if P[P_CLUTCH_LOSS] > 0:
@@ -859,6 +954,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         row[O_PLAX] = p_lax
         row[O_PLEM] = p_lem
         row[O_PLCL] = p_lcl
+        row[O_PLRET] = p_lret
         row[O_PSLIP] = p_slip
         row[O_N1] = n1
         row[O_N2] = n2
@@ -875,6 +971,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         v = v2
         w_e = w_e_new
         a_prev = a
+        p_prev = p_eng
+        dt_prev = dt
         if v <= 0.0 and not in_shift:
             clutch = 0
             latched = False

@@ -91,6 +91,9 @@ class SimOptions(Model):
     """Longitudinal tyre slip from the slip stiffness (Eq. 12 with a variable e)."""
     clutch_loss: bool = True
     """Launch clutch slip dissipates T (w_engine - w_gearbox); False conserves power (VECTO)."""
+    dynamic_full_load: bool = True
+    """Limit the engine to its dynamic (PT1) full load when ``engine.pt1_time_constant`` is
+    given (VECTO notes, Sect. 4.2); False: the stationary full load at once."""
     aero_trailer_share: bounded(0, 1) = 0.5
     shift_check_interval_s: bounded(0, 2) = 0.1
     """How often the gearbox controller evaluates its up/downshift rules [s] (a TCU's cycle;
@@ -197,6 +200,7 @@ COLUMNS = {
     K.O_PAERO: "aero_power_w", K.O_PROLL: "rolling_power_w", K.O_PGRADE: "grade_power_w",
     K.O_PKIN: "inertia_power_w", K.O_PLGB: "gearbox_loss_w", K.O_PLAX: "axle_loss_w",
     K.O_PLEM: "eaxle_loss_w", K.O_PLCL: "clutch_loss_w", K.O_PSLIP: "slip_loss_w",
+    K.O_PLRET: "retarder_loss_w",
     K.O_N1: "n1_n", K.O_N2: "n2_n", K.O_N3: "n3_n", K.O_E2: "slip_drive", K.O_E3: "slip_trailer",
     K.O_TRAC: "traction_limited", K.O_LIMITED: "speed_not_held", K.O_MODE: "driver_mode",
     K.O_F2: "tractor_force_n", K.O_F3: "trailer_force_n",
@@ -238,14 +242,14 @@ def energy_balance(df: pd.DataFrame) -> dict:
     """Sources (engine, e-axle shaft) against sinks over the trip [J].
 
     engine + motor = kinetic (incl. wheels) + engine flywheel + potential + aero + rolling +
-    brakes + gearbox + axle + e-axle reduction + clutch + tyre slip + auxiliaries.
+    brakes + gearbox + axle + retarder + e-axle reduction + clutch + tyre slip + auxiliaries.
     """
     src = _e(df, "engine_power_w") + _e(df, "em_power_w")
     sinks = {c: _e(df, c) for c in ("inertia_power_w", "engine_inertia_power_w",
                                     "grade_power_w", "aero_power_w", "rolling_power_w",
                                     "brake_power_w", "gearbox_loss_w", "axle_loss_w",
                                     "eaxle_loss_w", "clutch_loss_w", "slip_loss_w",
-                                    "aux_power_w")}
+                                    "retarder_loss_w", "aux_power_w")}
     total = sum(sinks.values())
     scale = max(_e(df, "engine_power_w", "pos") + _e(df, "em_power_w", "pos"), 1.0)
     return {"sources_j": src, "sinks_j": total, "terms_j": sinks,
@@ -282,6 +286,7 @@ def compute_kpis(df: pd.DataFrame, truck: Truck, route: Route) -> dict:
         "eaxle_loss_kwh": _e(df, "eaxle_loss_w") / J_PER_KWH,
         "clutch_loss_kwh": _e(df, "clutch_loss_w") / J_PER_KWH,
         "slip_loss_kwh": _e(df, "slip_loss_w") / J_PER_KWH,
+        "retarder_loss_kwh": _e(df, "retarder_loss_w") / J_PER_KWH,
         "peak_engine_power_kw": float(df["engine_power_w"].max()) / 1000.0,
         "peak_em_power_kw": float(df["em_power_w"].max()) / 1000.0,
         "min_em_power_kw": float(df["em_power_w"].min()) / 1000.0,
@@ -417,6 +422,18 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     P[K.P_OVERSPEED] = driver.overspeed_mps
     P[K.P_OVERSPEED_VMIN] = driver.overspeed_min_speed_mps
     P[K.P_STOP_CLUTCH_V] = driver.stop_clutch_speed_mps
+    ret = dlin.retarder
+    if ret is not None:
+        P[K.P_RET] = K.RET_SECONDARY if ret.position == "secondary" else K.RET_PRIMARY
+        P[K.P_RET_RATIO] = ret.ratio
+        rl = np.asarray(ret.loss, float)
+    else:
+        rl = np.array([[0.0, 0.0], [1.0, 0.0]])
+    if options.dynamic_full_load and eng.pt1_time_constant:
+        pt1 = np.asarray(eng.pt1_time_constant, float)
+        P[K.P_PT1_ON] = 1.0
+    else:
+        pt1 = np.array([[0.0, 0.0], [1.0, 0.0]])
 
     plan = strategy.prepare(truck, route, driver, options)
     if plan.kind != K.STRAT_NONE and not ea.enabled:
@@ -454,7 +471,8 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
         awg=c(at.speed_grid_radps), atg=c(at.torque_out_grid_nm), atab=c(at.table_nm),
         w_up_t=c(up_n * RPM_TO_RADPS), w_up_T=c(up_t), w_dn_t=c(dn_n * RPM_TO_RADPS),
         w_dn_T=c(dn_t), sp=c(plan.params, float), plan_s=c(plan.plan_s, float),
-        plan_f=c(plan.plan_f, float), geom=geom)
+        plan_f=c(plan.plan_f, float), geom=geom, pt1_w=c(pt1[:, 0] * RPM_TO_RADPS),
+        pt1_tau=c(pt1[:, 1]), ret_w=c(rl[:, 0] * RPM_TO_RADPS), ret_t=c(rl[:, 1]))
     return arrays, eng
 
 

@@ -75,6 +75,7 @@ def vsum_kpis(res: Result, job) -> dict:
         "e_acc_kwh": e("engine_inertia_power_w"),
         "e_brake_kwh": e("brake_power_w"),
         "e_transm_kwh": e("gearbox_loss_w") + e("axle_loss_w"),
+        "e_retarder_kwh": e("retarder_loss_w"),
         "e_aux_kwh": e("aux_power_w"),
         "mass_kg": job.curb_mass_kg + job.trailer_mass_kg,
         "loading_kg": job.loading_kg,

@@ -25,7 +25,7 @@ Presets
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -168,6 +168,25 @@ class Gear(Model):
     VECTO .vtlm; when given it replaces ``efficiency``."""
 
 
+class Retarder(Model):
+    """Hydrodynamic retarder, passive: only its idling (drag) losses are modelled, as VECTO
+    does (notes Sect. 4.4). ``position`` 'secondary' sits on the cardan shaft between gearbox
+    and axle (it turns with the wheels, also in neutral), 'primary' on the gearbox input."""
+
+    position: Literal["secondary", "primary"] = "secondary"
+    ratio: bounded(0.1, 10) = 1.0
+    """Rotor speed / shaft speed [-]."""
+    loss: list[tuple[NonNegative, NonNegative]]
+    """[(rotor_speed_rpm, loss_torque_nm), ...] at the rotor, as in a VECTO .vrlm."""
+
+    @model_validator(mode="after")
+    def _curve(self):
+        s = [p[0] for p in self.loss]
+        if len(s) < 2 or any(b <= a for a, b in zip(s, s[1:])):
+            raise ValueError("retarder.loss needs >= 2 points with increasing speed_rpm")
+        return self
+
+
 class Driveline(Model):
     """Tractor driveline: gearbox, final drive and shift settings.
 
@@ -191,6 +210,8 @@ class Driveline(Model):
     """Torque reserve required by early upshifts and gear skipping [-]."""
     start_gear: Annotated[int, Field(ge=0, le=30)] = 0
     """Gear for launch from rest; 0 chooses it from the torque reserve."""
+    retarder: Retarder | None = None
+    """Drag losses of a retarder; None: no retarder."""
 
     @model_validator(mode="after")
     def _gears(self):
@@ -227,10 +248,16 @@ class Engine(Model):
     whtc_motorway: bounded(0.8, 1.2) = 1.0
     aux_power_w: bounded(0, 50000) = 0.0
     """Constant mechanical auxiliary power at the crankshaft [W]."""
+    pt1_time_constant: list[tuple[NonNegative, bounded(0, 10)]] | None = None
+    """[(speed_rpm, tau_s), ...] time constant of the dynamic (PT1) full load: after a step
+    in demand the available power rises as 1 - exp(-t/tau) towards the full-load curve
+    (VECTO's transient full load). None: the full load is available at once."""
 
     @model_validator(mode="after")
     def _curves(self):
-        for name in ("full_load", "drag"):
+        names = ("full_load", "drag") + (("pt1_time_constant",) if self.pt1_time_constant
+                                          else ())
+        for name in names:
             s = [p[0] for p in getattr(self, name)]
             if len(s) < 2 or any(b <= a for a, b in zip(s, s[1:])):
                 raise ValueError(f"engine.{name} needs >= 2 points with increasing speed_rpm")

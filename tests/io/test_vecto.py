@@ -448,3 +448,26 @@ def test_csv_too_few_columns(tmp_path):
     p.write_text("a,b,c\n" + "0,1\n" * 4)
     with pytest.raises(HatsimInputError, match="line 2: 2 columns"):
         vecto.read_vtlm(p)
+
+
+def test_secondary_retarder_is_simulated(paths, truck_copy):
+    from hatsim.vecto_run import run_vecto
+
+    veh = truck_copy / f"{JOB}.vveh"
+    _edit_json(veh, lambda d: d["Body"]["Retarder"].update(Type="Secondary", Ratio=2.0))
+    job = vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD", "reference")
+    r = job.truck.driveline.retarder
+    vrlm = vecto.read_vrlm(truck_copy / "Retarder.vrlm")
+    assert r.position == "secondary" and r.ratio == 1.0        # 3.0.1 ignores the ratio
+    assert job.retarder.ratio == 2.0                            # but it is read
+    np.testing.assert_allclose(np.asarray(r.loss), np.column_stack([vrlm.speed_rpm,
+                                                                    vrlm.loss_torque_nm]))
+    _, k_ret, _ = run_vecto(truck_copy / f"{JOB}.vecto", paths["cycle"], "reference",
+                            declaration_dir=paths["decl"])
+    _, k0, _ = run_vecto(paths["job"], paths["cycle"], "reference",
+                         declaration_dir=paths["decl"])
+    # 10-20 N m of drag on the cardan shaft over the trip: about half a kWh (VECTO 3.0.1 on
+    # the zip job of the notes §7.3, also a secondary retarder: 0.565 kWh)
+    assert k0["e_retarder_kwh"] == 0.0
+    assert 0.3 < k_ret["e_retarder_kwh"] < 0.8
+    assert k_ret["fc_map_g_per_km"] > k0["fc_map_g_per_km"]

@@ -271,3 +271,32 @@ def test_whtc_correction_factor():
         eng.whtc_correction_factor(e, {"urban": 0.5, "highway": 0.5})
     with pytest.raises(HatsimInputError):
         eng.whtc_correction_factor(e, {"urban": 0.5, "rural": 0.2})
+
+
+# ---- dynamic (PT1) full load ------------------------------------------------------------
+
+def test_dynamic_full_load_hand_values():
+    f = eng.dynamic_full_load_power
+    # from zero power, one time constant later: 1 - 1/e of the stationary power
+    assert f(300e3, 0.0, 0.5, 0.5, 0.0) == pytest.approx(300e3 * (1 - np.exp(-1.0)), rel=1e-12)
+    # from half power, a further tau ln 2 brings it to 3/4 (t* = tau ln 2 + tau ln 2)
+    assert f(300e3, 150e3, 0.5 * np.log(2), 0.5, 0.0) == pytest.approx(225e3, rel=1e-12)
+    # the floor (VECTO: stationary full-load power at idle) and the cap
+    assert f(300e3, 0.0, 0.01, 0.5, 69.2e3) == 69.2e3
+    assert f(300e3, 310e3, 0.5, 0.5, 69.2e3) == 300e3
+    # no time constant: the stationary power at once; motoring before counts as zero power
+    assert f(300e3, 0.0, 0.1, 0.0, 0.0) == 300e3
+    assert f(300e3, -20e3, 0.5, 0.5, 0.0) == f(300e3, 0.0, 0.5, 0.5, 0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.05, 2.0), st.integers(1, 40), st.floats(0.0, 0.9))
+def test_dynamic_full_load_does_not_depend_on_the_step(tau, n, p0):
+    # riding the limit from P0 for a time T in n steps ends where one step of T ends
+    p_stat, total = 250e3, 1.3
+    p = p0 * p_stat
+    for _ in range(n):
+        p = eng.dynamic_full_load_power(p_stat, p, total / n, tau, 0.0)
+    one = eng.dynamic_full_load_power(p_stat, p0 * p_stat, total, tau, 0.0)
+    assert p == pytest.approx(one, rel=1e-9)
+    assert p <= p_stat

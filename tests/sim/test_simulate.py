@@ -80,7 +80,7 @@ def _independent_balance(res):
     sinks = (d_kin + d_pot + e("engine_inertia_power_w") + e("aero_power_w")
              + e("rolling_power_w") + e("brake_power_w") + e("gearbox_loss_w")
              + e("axle_loss_w") + e("eaxle_loss_w") + e("clutch_loss_w") + e("slip_loss_w")
-             + e("aux_power_w"))
+             + e("retarder_loss_w") + e("aux_power_w"))
     scale = float(np.sum(np.maximum(df["engine_power_w"], 0) * dt)
                   + np.sum(np.abs(df["em_power_w"]) * dt))
     return (src - sinks) / scale
@@ -237,3 +237,99 @@ def test_downhill_overspeed_capped_then_coasts_back_without_braking():
     assert back.size and x[back[0]] < 6000            # back at the target by coasting
     mode = df["driver_mode"].to_numpy()
     assert np.all(mode[after & (v > 81.0)] == 2)       # coasting (engine on drag) meanwhile
+
+
+PT1_VECTO = [(400, 0.0), (800, 0.47), (1000, 0.58), (1200, 0.53), (1400, 0.46), (1500, 0.43),
+             (1750, 0.22), (1800, 0.2), (2000, 0.11), (2500, 0.11)]   # declaration PT1.csv
+
+
+def test_dynamic_full_load_slows_the_launch_and_bounds_engine_power():
+    from hatsim.physics.engine import curve_torque, dynamic_full_load_power
+
+    base = preset("generic_40t")
+    pt1 = preset("generic_40t", engine=dict(pt1_time_constant=PT1_VECTO))
+    route = flat(3000.0)
+    drv = Driver(cruise_speed_mps=80 / 3.6)
+    df0 = simulate(base, route, "none", drv).df
+    df1 = simulate(pt1, route, "none", drv).df
+    off = simulate(pt1, route, "none", drv, SimOptions(dynamic_full_load=False)).df
+
+    def t80(df):
+        return df["time_s"][df["speed_mps"] >= 79.5 / 3.6].iloc[0]
+
+    assert t80(off) == pytest.approx(t80(df0), abs=1e-9)   # the switch restores the static case
+    assert t80(df0) + 1.0 < t80(df1) < t80(df0) + 15.0    # each shift: ~0.5 s to build up
+    # the engine never exceeds the lag's limit from the previous step's power
+    w = df1["engine_speed_radps"].to_numpy()
+    p = df1["engine_power_w"].to_numpy()
+    dt = df1["dt_s"].to_numpy()
+    closed = df1["clutch"].to_numpy() == 2
+    fl = np.asarray(pt1.engine.full_load, float)
+    pt = np.asarray(PT1_VECTO, float)
+    w_idle = 560 * np.pi / 30
+    p_idle = float(curve_torque(w_idle, fl[:, 0] * np.pi / 30, fl[:, 1])) * w_idle
+    # (steps whose engine speed barely moves: the kernel sets the limit at the step's
+    # predicted speed, the time series holds the step mean)
+    steady = closed[1:] & closed[:-1] & (np.abs(np.diff(w)) < 0.01 * w[1:])
+    assert steady.sum() > 500
+    binding = 0
+    for k in np.flatnonzero(steady) + 1:
+        p_stat = float(curve_torque(w[k], fl[:, 0] * np.pi / 30, fl[:, 1])) * w[k]
+        lim = dynamic_full_load_power(p_stat, p[k - 1], dt[k - 1],
+                                      float(np.interp(w[k] * 30 / np.pi, pt[:, 0], pt[:, 1])),
+                                      p_idle)
+        assert p[k] <= lim * 1.03
+        binding += lim < 0.9 * p_stat and p[k] > 0.95 * lim
+    assert binding >= 5          # after shifts the engine rides the lag, below its full load
+
+
+VRLM = [(0, 10.0), (1000, 12.0), (2000, 18.0), (2300, 20.58)]   # the VECTO test job's .vrlm
+
+
+@pytest.mark.parametrize("position", ["secondary", "primary"])
+def test_retarder_drag_losses_balance_and_follow_the_map(position):
+    truck = preset("generic_40t")
+    dl = truck.driveline.model_dump()
+    dl["retarder"] = dict(position=position, ratio=1.5, loss=VRLM)
+    rt = preset("generic_40t", driveline=dl)
+    s = np.linspace(0, 6000, 61)
+    route = Route.from_grade(s, 0.02 * np.sin(s / 900.0))
+    drv = Driver(cruise_speed_mps=70 / 3.6)
+    base = simulate(truck, route, "none", drv)
+    res = simulate(rt, route, "none", drv)
+    assert res.kpis["completed"]
+    assert abs(_independent_balance(res)) < 1e-3
+    assert abs(res.kpis["energy_balance_residual"]) < 1e-9
+    df = res.df
+    # the loss is the map's torque at the rotor speed (ratio x shaft speed), times ratio, x w
+    from hatsim.physics.loads import wheel_tangential_speed
+
+    v = df["speed_mps"].to_numpy()
+    x = df["distance_m"].to_numpy()
+    v_bar = np.diff(np.concatenate([[0.0], x])) / df["dt_s"].to_numpy()   # step means
+    v_t = wheel_tangential_speed(v_bar, df["slip_drive"].to_numpy())
+    r = rt.tyres_drive.rolling_radius_m
+    w_cardan = v_t / r * rt.driveline.axle_ratio
+    ratios = np.array([g.ratio for g in rt.driveline.gears])
+    gear = df["gear"].to_numpy()
+    engaged = (df["clutch"].to_numpy() == 2) & (df["driver_mode"].to_numpy() != 4)
+    w_shaft = w_cardan if position == "secondary" else w_cardan * ratios[np.maximum(gear, 1) - 1]
+    tab = np.asarray(VRLM, float)
+    expect = 1.5 * np.interp(1.5 * w_shaft * 30 / np.pi, tab[:, 0], tab[:, 1]) * w_shaft
+    got = df["retarder_loss_w"].to_numpy()
+    sel = engaged & (v > 5.0)
+    assert sel.sum() > 1000
+    np.testing.assert_allclose(got[sel], expect[sel], rtol=1e-6)
+    # in neutral only the secondary retarder still turns with the wheels
+    neutral = (df["driver_mode"].to_numpy() == 4) & (v > 5.0)
+    assert neutral.sum() > 10
+    if position == "secondary":
+        assert np.all(got[neutral] > 0)
+    else:
+        assert np.all(got[neutral] == 0)
+    # it costs fuel: about its energy over the engine's efficiency
+    e_ret = res.kpis["retarder_loss_kwh"]
+    assert 0.05 < e_ret < 1.0
+    extra = res.kpis["engine_energy_pos_kwh"] - base.kpis["engine_energy_pos_kwh"]
+    assert extra == pytest.approx(e_ret, rel=0.35)
+    assert res.kpis["fuel_g"] > base.kpis["fuel_g"]

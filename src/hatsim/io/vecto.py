@@ -1123,7 +1123,12 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
             axle_ratio=gbx.axle.ratio, axle_loss_map=axle_map.as_rows(),
             shift_interruption_s=decl.AMT_TRACTION_INTERRUPTION_S,
             min_shift_interval_s=effective_shift_spacing,
-            torque_reserve=decl.TORQUE_RESERVE, start_gear=0),
+            torque_reserve=decl.TORQUE_RESERVE, start_gear=0,
+            # VECTO 3.0.1 reads the retarder ratio but does not apply it (notes §4.4)
+            retarder=None if retarder is None else dict(
+                position=decl.norm_key(retarder.type), ratio=1.0,
+                loss=list(zip(retarder.loss_map.speed_rpm.tolist(),
+                              retarder.loss_map.loss_torque_nm.tolist())))),
         engine=dict(
             name=eng.model_name or job_path.stem, displacement_l=eng.displacement_l,
             idle_speed_rpm=eng.idle_speed_rpm, max_speed_rpm=float(fld.speed_rpm[-1]),
@@ -1131,7 +1136,8 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
             full_load=list(zip(fld.speed_rpm.tolist(), fld.full_load_nm.tolist())),
             drag=list(zip(fld.speed_rpm.tolist(), fld.drag_nm.tolist())),
             fuel_map=fmap.as_rows(), whtc_urban=eng.whtc_urban, whtc_rural=eng.whtc_rural,
-            whtc_motorway=eng.whtc_motorway, aux_power_w=aux_total),
+            whtc_motorway=eng.whtc_motorway, aux_power_w=aux_total,
+            pt1_time_constant=decl.pt1_table(tables)),
         eaxle=dict(geo.eaxle.model_dump(), enabled=False),
         gravity_mps2=GRAVITY_MPS2,
         rotating_mass_kg=m_red,

@@ -23,6 +23,7 @@ References
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -89,6 +90,41 @@ def curve_torque(speed_radps, curve_speed_radps, curve_torque_nm):
     x0 = curve_speed_radps[i]
     y0 = curve_torque_nm[i]
     return y0 + (speed_radps - x0) * (curve_torque_nm[i + 1] - y0) / (curve_speed_radps[i + 1] - x0)
+
+
+def dynamic_full_load_power(p_stat_w, p_prev_w, dt_prev_s, tau_s, p_floor_w):
+    """Power available on the dynamic (PT1) full load [W] (VECTO notes [1]_, Sect. 4.2).
+
+    The engine's power limit approaches the stationary full load P_stat as a first-order
+    lag: from the previous step's engine power P_prev, the time already spent on the lag is
+    t* = tau ln(1 / (1 - P_prev/P_stat)) + dt_prev, and P_dyn = P_stat (1 - exp(-t*/tau)).
+    So the limit after a step in demand follows P_stat (1 - exp(-t/tau)) whatever the step
+    length. P_dyn is at most P_stat and never below ``p_floor_w`` (VECTO: the stationary
+    full-load power at idle speed). Scalar and numba-compilable.
+
+    Parameters
+    ----------
+    p_stat_w : float
+        Stationary full-load power at the current engine speed [W].
+    p_prev_w : float
+        Engine power of the previous step [W] (crankshaft, auxiliaries and inertia included).
+    dt_prev_s : float
+        Length of the previous step [s] (VECTO uses the previous, not the current, step).
+    tau_s : float
+        PT1 time constant at the current engine speed [s]; <= 0 means no lag.
+    p_floor_w : float
+        Lowest dynamic full-load power [W].
+    """
+    if tau_s <= 0.0 or p_prev_w >= p_stat_w:
+        return p_stat_w
+    frac = p_prev_w / p_stat_w if p_prev_w > 0.0 else 0.0
+    t_star = tau_s * math.log(1.0 / (1.0 - frac)) + dt_prev_s
+    p_dyn = p_stat_w * (1.0 - math.exp(-t_star / tau_s))
+    if p_dyn < p_floor_w:
+        p_dyn = p_floor_w
+    if p_dyn > p_stat_w:
+        p_dyn = p_stat_w
+    return p_dyn
 
 
 @lru_cache(maxsize=64)
