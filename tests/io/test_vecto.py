@@ -471,3 +471,18 @@ def test_secondary_retarder_is_simulated(paths, truck_copy):
     assert k0["e_retarder_kwh"] == 0.0
     assert 0.3 < k_ret["e_retarder_kwh"] < 0.8
     assert k_ret["fc_map_g_per_km"] > k0["fc_map_g_per_km"]
+
+
+def test_mission_from_cycle_name_and_its_error(paths, tmp_path):
+    for name, mission in (("LongHaul.vdri", "LongHaul"), ("Long_Haul.vdri", "LongHaul"),
+                          ("Regional_Delivery.vdri", "RegionalDelivery"),
+                          ("RegionalDelivery.vdri", "RegionalDelivery")):
+        assert decl.mission_from_cycle_name(name) == mission
+    cyc = tmp_path / "MyCycle.vdri"
+    cyc.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n1,50,0,0\n500,50,0,0\n501,0,0,2\n")
+    with pytest.raises(HatsimInputError, match="MyCycle.vdri.*--mission") as e:
+        vecto.load_vecto_job(paths["job"], paths["decl"], None, "reference", cycle_path=cyc)
+    assert str(paths["job"]) in str(e.value)
+    job = vecto.load_vecto_job(paths["job"], paths["decl"], "LongHaul", "reference",
+                               cycle_path=cyc)
+    assert job.mission == "LongHaul" and job.loading_kg == pytest.approx(19300.0)

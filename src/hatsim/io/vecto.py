@@ -999,7 +999,11 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
                                f"is not a mission of HDV class {seg.hdv_class} "
                                f"({seg.vehicle_category} {seg.axle_configuration}, "
                                f"{seg.gvw_kg / 1000:g} t); allowed: "
-                               f"{', '.join(seg.mission_names)}", source=src, field="mission")
+                               f"{', '.join(seg.mission_names)}"
+                               + (f" (taken from the cycle file name "
+                                  f"{Path(cycle_path).name!r}; pass the mission explicitly, "
+                                  "e.g. --mission RegionalDelivery)" if mission is None else ""),
+                               source=src, field="mission")
     mis = seg.mission(mission_name)
     loads = decl.loading_masses(veh.curb_mass_kg, mis.mass_extra_kg, mis.reference_load_kg,
                                 veh.gvw_kg)
