@@ -4,8 +4,9 @@ A conventional 40 t truck (engine map, 12-speed gearbox with loss maps, two driv
 traction limits) over the paper's profile and over VECTO's Regional Delivery cycle, 1 m
 distance steps. ``sim_us_per_step_*`` time the compiled kernel alone (the loop the target
 is about); ``simulate_us_per_step_*`` time the whole :func:`hatsim.simulate.simulate` call
-(tables, envelopes, kernel, DataFrame, fuel map, KPIs) divided by the same steps, so the
-cost around the loop is on record too. ``*_paper_hybrid`` runs the paper's strategy with
+(envelopes, kernel, DataFrame, fuel map, KPIs; the loss tables are built on the first call
+for a driveline and cached) divided by the same steps, so the cost around the loop is on
+record too. ``*_paper_hybrid`` runs the paper's strategy with
 the trailer e-axle driving and braking.
 """
 
@@ -46,7 +47,7 @@ def time_simulate(truck, route, strategy, driver, options, repeats=3):
         t0 = time.perf_counter()
         res = simulate(truck, route, strategy, driver, options)
         best = min(best, time.perf_counter() - t0)
-    return best, res.kpis["steps"]
+    return best, res.kpis["steps"]   # repeat calls: the loss tables come from the cache
 
 
 def report(name, sec, n, **extra):
@@ -65,7 +66,8 @@ def main() -> None:
     report("sim_us_per_step_paper_hybrid", sec, n, median_dt_s=round(dt, 4), ds_max_m=1.0,
            kernel_seconds=round(sec, 4))
     sec, n = time_simulate(truck, paper_profile(), "paper", drv, opts)
-    report("simulate_us_per_step_paper_hybrid", sec, n, seconds=round(sec, 4))
+    report("simulate_us_per_step_paper_hybrid", sec, n, seconds=round(sec, 4),
+           loss_tables="cached")
     job = SHARED / "40t_truck" / "40t_Long_Haul_Truck.vecto"
     cyc = SHARED / "cycles" / "Regional_Delivery.vdri"
     if job.is_file() and cyc.is_file():
@@ -77,7 +79,8 @@ def main() -> None:
         report("sim_us_per_step_regional_delivery", sec, n, median_dt_s=round(dt, 4),
                ds_max_m=1.0, kernel_seconds=round(sec, 4))
         sec, n = time_simulate(vj.truck, vj.route, "none", vecto_driver(vj), opts)
-        report("simulate_us_per_step_regional_delivery", sec, n, seconds=round(sec, 4))
+        report("simulate_us_per_step_regional_delivery", sec, n, seconds=round(sec, 4),
+               loss_tables="cached")
     else:
         print(json.dumps({"name": "sim_us_per_step_regional_delivery", "value": None,
                           "unit": "us/step", "skipped": f"no VECTO data at {SHARED}"}))

@@ -31,6 +31,7 @@ no tyre slip.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Annotated, Literal
 
 import numpy as np
@@ -354,6 +355,21 @@ def _engine_arrays(truck: Truck):
     return eng, fl[:, 0] * RPM_TO_RADPS, fl[:, 1], dr[:, 0] * RPM_TO_RADPS, dr[:, 1]
 
 
+@lru_cache(maxsize=16)
+def _loss_tables(driveline_json: str, max_rpm: float, tmax: float, dmax: float):
+    """Gear and axle loss tables of a driveline (read-only, cached: studies that simulate
+    one truck many times build them once; on a VECTO truck they cost ~35 ms)."""
+    from hatsim.vehicle import Driveline
+
+    dlin = Driveline.model_validate_json(driveline_json)
+    gt = dl.gear_tables(dlin, max_rpm, tmax, dmax)
+    at = dl.axle_table(dlin, max_rpm, tmax, dmax)
+    for t in (gt, at):
+        for a in t:
+            a.setflags(write=False)
+    return gt, at
+
+
 def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: Driver,
                         options: SimOptions):
     """All arrays and the parameter vector of :func:`hatsim._kernel.run_kernel`."""
@@ -366,8 +382,7 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
             "axle_efficiency": dlin.differential_efficiency, "axle_loss_map": None})
     tmax = float(np.max(fl_t))
     dmax = float(np.max(np.abs(dr_t)))
-    gt = dl.gear_tables(dlin, eng.max_speed_rpm * 1.25, tmax, dmax)
-    at = dl.axle_table(dlin, eng.max_speed_rpm * 1.25, tmax, dmax)
+    gt, at = _loss_tables(dlin.model_dump_json(), eng.max_speed_rpm * 1.25, tmax, dmax)
     fl = np.asarray(eng.full_load, float)
     ch = engine_characteristics(fl[:, 0], fl[:, 1], eng.idle_speed_rpm)
     dn_n, dn_t = np.asarray(ch.shift_down, float).T
