@@ -333,3 +333,24 @@ def test_retarder_drag_losses_balance_and_follow_the_map(position):
     extra = res.kpis["engine_energy_pos_kwh"] - base.kpis["engine_energy_pos_kwh"]
     assert extra == pytest.approx(e_ret, rel=0.35)
     assert res.kpis["fuel_g"] > base.kpis["fuel_g"]
+
+
+def test_loss_tables_cached_per_driveline_and_read_only():
+    from hatsim.simulate import _loss_tables
+
+    t = preset("generic_40t")
+    d = t.driveline
+    gt, at = _loss_tables(d.model_dump_json(), 2625.0, 2300.0, 300.0)
+    assert _loss_tables(d.model_dump_json(), 2625.0, 2300.0, 300.0)[0] is gt
+    with pytest.raises(ValueError):
+        gt.table_nm[0, 0, 0] = 1.0
+    d2 = d.model_copy(update={"axle_efficiency": 0.9})
+    at2 = _loss_tables(d2.model_dump_json(), 2625.0, 2300.0, 300.0)[1]
+    assert not np.array_equal(at2.table_nm, at.table_nm)
+    # the same truck twice gives the same trip; another axle efficiency another one
+    r1 = simulate(t, flat(2000.0), "none", Driver(cruise_speed_mps=20.0))
+    r2 = simulate(t, flat(2000.0), "none", Driver(cruise_speed_mps=20.0))
+    r3 = simulate(preset("generic_40t", driveline=dict(axle_efficiency=0.9)), flat(2000.0),
+                  "none", Driver(cruise_speed_mps=20.0))
+    assert r1.kpis["fuel_g"] == r2.kpis["fuel_g"]
+    assert r3.kpis["axle_loss_kwh"] > 1.5 * r1.kpis["axle_loss_kwh"]
