@@ -24,31 +24,55 @@ import numpy as np
 from numba import njit
 
 
-def _drop_stale_cache() -> None:
-    """Delete this module's numba cache when any source compiled into it has changed.
+_HERE = Path(__file__).resolve()
+_SOURCES_DIGEST = hashlib.sha256(b"".join(
+    p.read_bytes() for p in [_HERE] + sorted((_HERE.parent / "physics").glob("*.py")))
+).hexdigest()
+"""Digest of this file and of the physics sources compiled into it, as imported."""
 
-    numba keys a function's cache on its own file only; the physics helpers inlined here
-    live in other files, and an edit to one of them would otherwise run stale machine code
-    until ``_kernel.py`` itself changed. A digest of all those sources, kept beside the
-    cache, detects that. Best effort: an unwritable cache directory changes nothing.
+
+def _register_cache_locators() -> None:
+    """Key this module's numba cache on all the sources compiled into it.
+
+    numba stamps a cached function with its own file only. The physics helpers inlined
+    here live in other files, so an edit to one of them would otherwise keep loading stale
+    machine code. The locators below add the digest of those sources, taken when this
+    module was imported, to the stamp; an index written under another digest (by another
+    version, or by a process still holding the old sources) is ignored and rewritten. They
+    cover the three places numba may cache to (``NUMBA_CACHE_DIR``, ``__pycache__``, the
+    user cache), and answer only for this file. This uses numba's cache-locator hook
+    (``numba.core.caching``); if that is missing the plain file stamp applies.
     """
-    here = Path(__file__).resolve().parent
-    sources = [Path(__file__).resolve()] + sorted((here / "physics").glob("*.py"))
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
-    cache = here / "__pycache__"
-    stamp = cache / "_kernel.sources.sha256"
     try:
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for f in cache.glob("_kernel.*.nb[ic]"):
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        pass
+        from numba.core import caching as nc
+        bases = (nc.UserProvidedCacheLocator, nc.InTreeCacheLocator,
+                 nc.UserWideCacheLocator)
+        impl = getattr(nc, "CacheImpl", None) or nc._CacheImpl
+    except (ImportError, AttributeError):
+        return
+    if any(getattr(c, "_hatsim_kernel", False) for c in impl._locator_classes):
+        return
+
+    def locator(base):
+        class _Locator(base):
+            _hatsim_kernel = True
+
+            def get_source_stamp(self):
+                return (base.get_source_stamp(self), _SOURCES_DIGEST)
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if Path(py_file).resolve() != _HERE:
+                    return None
+                return super().from_function(py_func, py_file)
+
+        _Locator.__name__ = f"HatsimKernel{base.__name__}"
+        return _Locator
+
+    impl._locator_classes = [locator(b) for b in bases] + list(impl._locator_classes)
 
 
-_drop_stale_cache()
+_register_cache_locators()
 
 from hatsim.physics import axles as _axles
 from hatsim.physics import driveline as _dl
