@@ -380,13 +380,34 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_
     return f
 
 
+@_inl
+def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab,
+                  awg, atg, atab, t_ret_out, t_ret_in):
+    """True when gear g, at the speed the truck will have at the end of the shift's traction
+    interruption, runs above idle and outside its downshift zone while giving the demanded
+    drive-axle force ``f_dem`` (capped at the full load), i.e. where the downshift rule
+    would not at once take the shift back."""
+    w = v_t2_end / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
+    if w < P[P_W_IDLE]:
+        return False
+    t, _ = tractor_engine_side(P, f_dem, v_t2_end, g, ratios, wg, tg, tab, awg, atg, atab,
+                               t_ret_out, t_ret_in)
+    t = min(t, curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w)
+    return not below_line(w, t, w_dn_t, w_dn_T)
+
+
 @njit(cache=True)
 def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, fl_w, fl_t,
-                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal):
+                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal, dv_shift):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
-    (engine below idle or above the upper limit).
+    (engine below idle or above the upper limit). ``dv_shift`` (<= 0) is the speed the truck
+    loses while the traction is interrupted (the resistances' deceleration times the
+    interruption): an upshift must land the new gear, at that lower speed, outside the zone
+    where the downshift rule would take it back (:func:`lands_in_gear`), as an AMT controller
+    predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
+    neutral and shifts down again.
     """
     ng = ratios.size
     r2 = P[P_R2]
@@ -430,7 +451,10 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
         if g != gear:
             t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
                                           atab, t_ret_out, t_ret_in)
-        if above_line(w, t, w_up_t, w_up_T):
+        if above_line(w, t, w_up_t, w_up_T) and (
+                dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_req, ratios,
+                                                 w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg,
+                                                 atg, atab, t_ret_out, t_ret_in)):
             g += 1
         else:
             break
@@ -445,7 +469,11 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
                                           atab, t_ret_out, t_ret_in)
             t_e = t + P[P_P_AUX] / max(w, 1.0)
             t_full = curve_torque(w, fl_w, fl_t)
-            if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full:
+            if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full \
+                    and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_req,
+                                                          ratios, w_dn_t, w_dn_T, fl_w, fl_t,
+                                                          wg, tg, tab, awg, atg, atab,
+                                                          t_ret_out, t_ret_in)):
                 return gn
     return g
 
@@ -747,7 +775,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
             g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
                                 fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in,
-                                allow)
+                                allow, min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT])
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]
