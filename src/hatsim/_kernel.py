@@ -270,14 +270,19 @@ def retarder_step(P, w_ax, ratios, ret_w, ret_t, t_ret):
 @njit(cache=True)
 def retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t):
     """Drive-axle force [N, <= 0] of a secondary retarder's drag while the gearbox is in
-    neutral (the cardan shaft still turns with the wheels), through the axle's losses."""
+    neutral (the cardan shaft still turns with the wheels), through the axle's losses.
+
+    In neutral the simulation leaves the axle's own drag out (F2 = 0 without a retarder), so
+    only the change the retarder's torque makes is taken: the axle's output torque at input
+    -T_ret less that at input 0."""
     if P[P_RET] != RET_SECONDARY:
         return 0.0
     w_ax = v_t2 / P[P_R2] * P[P_AXLE_RATIO]
     t_r = retarder_torque(P, w_ax, ret_w, ret_t)
     if t_r <= 0.0:
         return 0.0
-    return inverse_torque(awg, atg, atab, w_ax, -t_r) / P[P_R2]
+    return (inverse_torque(awg, atg, atab, w_ax, -t_r)
+            - inverse_torque(awg, atg, atab, w_ax, 0.0)) / P[P_R2]
 
 
 @_inl

@@ -284,9 +284,13 @@ def test_dynamic_full_load_hand_values():
     # the floor (VECTO: stationary full-load power at idle) and the cap
     assert f(300e3, 0.0, 0.01, 0.5, 69.2e3) == 69.2e3
     assert f(300e3, 310e3, 0.5, 0.5, 69.2e3) == 300e3
-    # no time constant: the stationary power at once; motoring before counts as zero power
+    # no time constant: the stationary power at once
     assert f(300e3, 0.0, 0.1, 0.0, 0.0) == 300e3
-    assert f(300e3, -20e3, 0.5, 0.5, 0.0) == f(300e3, 0.0, 0.5, 0.5, 0.0)
+    # after motoring the lag starts further back (t* = tau ln(1/(1 + 20/300)) + dt), and a
+    # t* below zero leaves the floor
+    t_star = 0.5 * np.log(1.0 / (1.0 + 20.0 / 300.0)) + 0.5
+    assert f(300e3, -20e3, 0.5, 0.5, 0.0) == pytest.approx(300e3 * (1 - np.exp(-t_star / 0.5)))
+    assert f(300e3, -200e3, 0.05, 0.5, 69.2e3) == 69.2e3
 
 
 @settings(max_examples=60, deadline=None)

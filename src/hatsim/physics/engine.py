@@ -117,8 +117,9 @@ def dynamic_full_load_power(p_stat_w, p_prev_w, dt_prev_s, tau_s, p_floor_w):
     """
     if tau_s <= 0.0 or p_prev_w >= p_stat_w:
         return p_stat_w
-    frac = p_prev_w / p_stat_w if p_prev_w > 0.0 else 0.0
-    t_star = tau_s * math.log(1.0 / (1.0 - frac)) + dt_prev_s
+    # after motoring (P_prev < 0) t* is shorter than dt_prev, possibly negative: the limit
+    # then starts from the floor, as in VECTO
+    t_star = tau_s * math.log(1.0 / (1.0 - p_prev_w / p_stat_w)) + dt_prev_s
     p_dyn = p_stat_w * (1.0 - math.exp(-t_star / tau_s))
     if p_dyn < p_floor_w:
         p_dyn = p_floor_w
