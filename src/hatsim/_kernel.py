@@ -626,7 +626,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             stand_left = stop_g[i]
             stop_done = i
             v = 0.0
-            s = sg[i]
+            if s - sg[i] < 1e-3:
+                s = sg[i]     # round-off only: a truck that came to rest beyond stays there
         row = out[k]
         mode = MODE_DRIVE
         # ---------------------------------------------------------------- standing
@@ -957,7 +958,10 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             p_lgb = t_in * w_in_m - t_ax_in * w_axin - p_lret
             if clutch == 1:
                 w_e_new = P[P_W_SLIP]
-                if P[P_CLUTCH_LOSS] > 0:
+                # a slipping clutch dissipates T (w_engine - w_gearbox) while it drives; with
+                # drag torque (braking towards a stop) it is taken as power-conserving, as in
+                # VECTO, rather than as a negative loss
+                if P[P_CLUTCH_LOSS] > 0 and t_in > 0.0:
                     p_clutch_in = t_in * w_e_new
                     p_lcl = p_clutch_in - t_in * w_in_m
                 else:

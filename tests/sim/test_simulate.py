@@ -110,6 +110,23 @@ def test_energy_balance_closes_with_all_losses_and_stops():
     standing = df["driver_mode"].to_numpy() == 0
     at = np.abs(df["distance_m"].to_numpy() - 3000.0) < 0.5
     assert np.sum(df["dt_s"].to_numpy()[standing & at]) == pytest.approx(20.0, abs=0.6)
+    # a slipping clutch never gives energy back, and the truck never moves backwards
+    assert df["clutch_loss_w"].min() >= -1e-9
+    assert np.diff(df["distance_m"].to_numpy()).min() >= -1e-9
+
+
+def test_stop_on_a_steep_climb_no_backward_jump():
+    # crawling up 12 % in coarse route samples: the truck that comes to rest for a stop
+    # stays where it is (it used to be put back to the stop sample, up to 7 m)
+    s = np.linspace(0, 3000, 31)
+    stop = np.zeros_like(s)
+    stop[10] = stop[20] = 5.0
+    res = simulate(preset("generic_40t"), Route.from_grade(s, np.full(31, 0.12), stop_s=stop),
+                   "none", Driver(cruise_speed_mps=60 / 3.6))
+    x = res.df["distance_m"].to_numpy()
+    assert res.kpis["completed"]
+    assert np.diff(x).min() >= -1e-9
+    assert res.df["clutch_loss_w"].min() >= -1e-9
 
 
 def test_halving_time_step_changes_trip_energy_less_than_half_percent():
