@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from hatsim.cli import main
@@ -94,3 +95,37 @@ def test_cli_vecto_bad_input(vecto_dir, capsys, args, text):
     assert ei.value.code == 2
     err = capsys.readouterr().err.strip()
     assert text in err and len(err.splitlines()) == 1
+
+
+def test_other_mission_cycle_long_haul_runs_end_to_end(vecto_dir, tmp_path, capsys):
+    # VECTO's Long Haul cycle is not in ../shared: a 40 km stand-in with its name (rolling
+    # grades up to 4 %, 80/85 km/h, a stop) checks the mission path end to end: the mission
+    # and its loading and auxiliaries come from the file name, the trip completes and the
+    # energies balance
+    s = np.arange(0.0, 40001.0, 1.0)
+    v = np.where((s // 8000) % 2 == 0, 85.0, 80.0)
+    g = 4.0 * np.sin(s / 2500.0)
+    stop = np.zeros_like(s)
+    v[0] = v[20000] = v[-1] = 0.0
+    stop[0] = stop[-1] = 2.0
+    stop[20000] = 30.0
+    cyc = tmp_path / "LongHaul.vdri"
+    with open(cyc, "w") as f:
+        f.write("<s>,<v>,<grad>,<stop>\n")
+        for row in zip(s, v, g, stop):
+            f.write("%.0f,%.1f,%.4f,%.0f\n" % row)
+    with pytest.raises(SystemExit) as ei:
+        main(["vecto", str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"),
+              "--cycle", str(cyc), "--loading", "reference", "--json"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    assert k["mission"] == "LongHaul" and k["completed"]
+    assert k["loading_kg"] == 19300 and k["distance_km"] == pytest.approx(40.0, abs=0.01)
+    assert 70 < k["mean_speed_kmh"] < 86
+    # Long Haul auxiliaries differ from Regional Delivery's (notes §2): per hour of driving
+    rd_aux_kw = 2.228 / (1571 / 3600)
+    assert k["e_aux_kwh"] / (k["time_s"] / 3600) != pytest.approx(rd_aux_kw, rel=0.01)
+    # engine work = the sinks (air, roll, grade, brake, transmission, aux, flywheel)
+    sinks = sum(k[x] for x in ("e_air_kwh", "e_roll_kwh", "e_grad_kwh", "e_brake_kwh",
+                               "e_transm_kwh", "e_aux_kwh", "e_acc_kwh", "e_retarder_kwh"))
+    assert k["e_pos_ice_kwh"] + k["e_neg_ice_kwh"] == pytest.approx(sinks, rel=0.01)  # neg < 0
