@@ -270,17 +270,17 @@ def test_engine(rd_ref):
     assert e.idle_speed_rpm == 560 and e.max_speed_rpm == 2100
     assert e.full_load[3] == (1000, 2300) and e.drag[-1] == (2100, -320)
     assert len(e.fuel_map) == 112
-    assert rd_ref.rated_speed_rpm == pytest.approx(1736.5, abs=0.05)
-    assert rd_ref.max_power_w == pytest.approx(350.5e3, abs=50)
-    assert rd_ref.max_torque_nm == 2300
-    assert rd_ref.n95h_rpm == pytest.approx(1857.5, abs=0.05)
-    assert rd_ref.n_lo_rpm == pytest.approx(900.0, abs=0.05)
-    assert rd_ref.n_pref_rpm == pytest.approx(1248.0, abs=0.05)
-    assert rd_ref.emergency_upshift_rpm == pytest.approx(1971.8, abs=0.05)
-    assert rd_ref.clutch_slip_speed_rpm == pytest.approx(595.3, abs=0.05)
-    np.testing.assert_allclose(rd_ref.shift_polygon_down,
+    assert rd_ref.engine_characteristics.rated_speed_rpm == pytest.approx(1736.5, abs=0.05)
+    assert rd_ref.engine_characteristics.max_power_w == pytest.approx(350.5e3, abs=50)
+    assert rd_ref.engine_characteristics.max_torque_nm == 2300
+    assert rd_ref.engine_characteristics.n95h_rpm == pytest.approx(1857.5, abs=0.05)
+    assert rd_ref.engine_characteristics.n_lo_rpm == pytest.approx(900.0, abs=0.05)
+    assert rd_ref.engine_characteristics.n_pref_rpm == pytest.approx(1248.0, abs=0.05)
+    assert rd_ref.engine_characteristics.emergency_upshift_rpm == pytest.approx(1971.8, abs=0.05)
+    assert rd_ref.engine_characteristics.clutch_slip_speed_rpm == pytest.approx(595.3, abs=0.05)
+    np.testing.assert_allclose(rd_ref.engine_characteristics.shift_down,
                                [(560, 0), (560, 811.1), (1074.0, 2300)], atol=0.05)
-    np.testing.assert_allclose(rd_ref.shift_polygon_up,
+    np.testing.assert_allclose(rd_ref.engine_characteristics.shift_up,
                                [(1248.0, 0), (1248.0, 1219.6), (1857.5, 2300)], atol=0.05)
     assert rd_ref.pt1_table[1] == (800, 0.47)
 

@@ -40,6 +40,7 @@ from hatsim.io import vecto_declaration as decl
 from hatsim.io.vecto_declaration import (AIR_DENSITY_KG_M3, CO2_PER_KG_FUEL,
                                          FUEL_DENSITY_KG_PER_L, GRAVITY_MPS2, LOADINGS,
                                          mission_from_cycle_name)
+from hatsim.physics.gearshift import EngineCharacteristics
 from hatsim.road import Route
 from hatsim.vehicle import Truck, build, generic_40t
 
@@ -863,16 +864,9 @@ class VectoJob:
     cda_table: list[tuple[float, float]]
     # engine
     engine_inertia_kgm2: float
-    rated_speed_rpm: float
-    max_power_w: float
-    max_torque_nm: float
-    n95h_rpm: float
-    n_lo_rpm: float
-    n_pref_rpm: float
-    shift_polygon_down: list[tuple[float, float]]
-    shift_polygon_up: list[tuple[float, float]]
-    emergency_upshift_rpm: float
-    clutch_slip_speed_rpm: float
+    engine_characteristics: EngineCharacteristics
+    """Rated speed, P_max, n95h, n_lo, n_pref, shift polygons, emergency upshift and
+    clutch-slip speeds (notes §4.2, §4.5)."""
     pt1_table: list[tuple[float, float]]
     """Declaration PT1 time constants [(rpm, tau_s)] for the dynamic full load."""
     # gearbox and driver
@@ -1163,11 +1157,8 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
         rrc_total=rrc, rrc_axles=rrc_each, axle_load_shares=shares,
         group_load_shares=group_shares, reduced_wheel_mass_kg=m_red, dynamic_radius_m=r_dyn,
         trailer_tyre_radius_m=r_trailer, cda_m2=veh.cda_m2, cda_table=cda_table,
-        engine_inertia_kgm2=inertia, rated_speed_rpm=ch.rated_speed_rpm,
-        max_power_w=ch.max_power_w, max_torque_nm=ch.max_torque_nm, n95h_rpm=ch.n95h_rpm,
-        n_lo_rpm=ch.n_lo_rpm, n_pref_rpm=ch.n_pref_rpm, shift_polygon_down=ch.shift_down,
-        shift_polygon_up=ch.shift_up, emergency_upshift_rpm=ch.emergency_upshift_rpm,
-        clutch_slip_speed_rpm=ch.clutch_slip_speed_rpm, pt1_table=decl.pt1_table(tables),
+        engine_inertia_kgm2=inertia, engine_characteristics=ch,
+        pt1_table=decl.pt1_table(tables),
         retarder=retarder, gearbox_type=gbx.gearbox_type,
         shift_interruption_s=decl.AMT_TRACTION_INTERRUPTION_S,
         min_time_between_shifts_s=decl.MIN_TIME_BETWEEN_SHIFTS_S,
