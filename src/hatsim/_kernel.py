@@ -82,11 +82,9 @@ from hatsim.physics.loads import (aero_drag_force, linear_slip, rolling_coeffici
 from hatsim.physics.powerbalance import electric_power, em_shaft_power
 
 # loads and powerbalance are register_jitable (their own source compiles here); the other
-# physics modules are compiled here or ship their compiled twins
-_jit = njit(cache=True)
-# small helpers are inlined into their callers at numba-IR level: a call between separately
-# compiled functions passes every array as a struct and costs tens of ns, more than the
-# helper's own work
+# physics helpers are compiled here. Small helpers are inlined into their callers at
+# numba-IR level: a call between separately compiled functions passes every array as a
+# struct and costs tens of ns, more than the helper's own work
 _inl = njit(cache=True, inline="always")
 
 axle_loads = _inl(_axles.axle_loads)
@@ -490,18 +488,23 @@ def _side(w, t, wa, ta, wb, tb):
 
 
 @_inl
+def polyline_side(w, t, ws, ts):
+    """:func:`_side` of (w, t) against the first non-vertical segment of the polyline
+    (ws, ts) whose speed range holds w; 0 where none does."""
+    for k in range(ws.size - 1):
+        if ws[k] <= w <= ws[k + 1] and ws[k + 1] != ws[k]:
+            return _side(w, t, ws[k], ts[k], ws[k + 1], ts[k + 1])
+    return 0.0
+
+
+@_inl
 def below_line(w, t, ws, ts):
     """True when (w, t) lies left of/above the downshift polyline or below its first speed."""
     if w < ws[0]:
         return True
     if w > ws[ws.size - 1]:
         return False
-    for k in range(ws.size - 1):
-        if ws[k] <= w <= ws[k + 1]:
-            if ws[k + 1] == ws[k]:
-                continue
-            return _side(w, t, ws[k], ts[k], ws[k + 1], ts[k + 1]) > 0
-    return False
+    return polyline_side(w, t, ws, ts) > 0
 
 
 @_inl
@@ -511,12 +514,7 @@ def above_line(w, t, ws, ts):
         return True
     if w < ws[0]:
         return False
-    for k in range(ws.size - 1):
-        if ws[k] <= w <= ws[k + 1]:
-            if ws[k + 1] == ws[k]:
-                continue
-            return _side(w, t, ws[k], ts[k], ws[k + 1], ts[k + 1]) < 0
-    return False
+    return polyline_side(w, t, ws, ts) < 0
 
 
 @njit(cache=True)
@@ -810,9 +808,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             mode = MODE_SHIFT
             # traction interrupted: rolling (F2 = a secondary retarder's drag only), brake
             # only to respect v_upper
-            f2 = 0.0
-            if P[P_RET] == RET_SECONDARY:
-                f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
+            f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
             a_roll = (f2 + f3 - f_res) / m_in
             if want_brake:
                 f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)

@@ -47,8 +47,8 @@ from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
 from hatsim.physics.gearshift import engine_characteristics
 from hatsim.quasistatic import J_PER_KWH, mean_rolling_constants, cd_area
 from hatsim.road import Route
-from hatsim.vehicle import (Model, NonNegative, Positive, RPM_TO_RADPS, Truck, bounded,
-                            generic_engine)
+from hatsim.vehicle import (Driveline, Model, NonNegative, Positive, RPM_TO_RADPS, Truck,
+                            bounded, generic_engine)
 
 # Acceleration limits against speed of a heavy truck: VECTO's declaration-mode Truck.vacc
 # (VECTO 3.0.1, EUPL; shared/data/vecto/declaration/VACC/Truck.vacc): v [km/h], a_max, a_min.
@@ -359,8 +359,6 @@ def _engine_arrays(truck: Truck):
 def _loss_tables(driveline_json: str, max_rpm: float, tmax: float, dmax: float):
     """Gear and axle loss tables of a driveline (read-only, cached: studies that simulate
     one truck many times build them once; on a VECTO truck they cost ~35 ms)."""
-    from hatsim.vehicle import Driveline
-
     dlin = Driveline.model_validate_json(driveline_json)
     gt = dl.gear_tables(dlin, max_rpm, tmax, dmax)
     at = dl.axle_table(dlin, max_rpm, tmax, dmax)
