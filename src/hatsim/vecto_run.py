@@ -23,7 +23,7 @@ import numpy as np
 
 from hatsim.errors import HatsimInputError
 from hatsim.quasistatic import J_PER_KWH
-from hatsim.simulate import Driver, Result, SimOptions, simulate
+from hatsim.simulate import Driver, Result, SimOptions, _e, fuel_kpis, simulate
 
 
 def vecto_driver(job) -> Driver:
@@ -47,42 +47,38 @@ def vecto_options(**overrides) -> SimOptions:
 
 
 def vsum_kpis(res: Result, job) -> dict:
-    """The trip as VECTO's .vsum columns (energies positive as losses, kWh)."""
-    df = res.df
-    dt = df["dt_s"].to_numpy()
-
-    def e(col):
-        return float(np.sum(df[col].to_numpy() * dt)) / J_PER_KWH
-
-    dist_km = res.kpis["distance_km"]
-    fuel_g = res.kpis["fuel_g"]
-    fc_map = fuel_g / dist_km
+    """The trip as VECTO's .vsum columns (energies positive as losses, kWh), from the
+    simulation's KPIs with VECTO's fuel density and CO2 factor."""
+    k = res.kpis
+    dist_km = k["distance_km"]
+    fuel = fuel_kpis(res.df, res.truck, dist_km, job.fuel_density_kg_per_l, job.co2_per_kg_fuel)
+    fc_map = fuel["fuel_g_per_km"]
     fc_final = fc_map * job.whtc_factor
     out = {
         "distance_km": dist_km,
-        "time_s": res.kpis["trip_time_s"],
-        "mean_speed_kmh": res.kpis["mean_speed_kmh"],
+        "time_s": k["trip_time_s"],
+        "mean_speed_kmh": k["mean_speed_kmh"],
         "fc_map_g_per_km": fc_map,
-        "fc_map_g_per_h": fuel_g / (res.kpis["trip_time_s"] / 3600.0),
+        "fc_map_g_per_h": fuel["fuel_g"] / (k["trip_time_s"] / 3600.0),
         "fc_final_g_per_km": fc_final,
-        "fc_final_l_per_100km": fc_final / 1000.0 / job.fuel_density_kg_per_l * 100.0,
-        "co2_g_per_km": job.co2_per_kg_fuel * fc_map,
-        "e_pos_ice_kwh": res.kpis["engine_energy_pos_kwh"],
-        "e_neg_ice_kwh": res.kpis["engine_energy_neg_kwh"],
-        "e_air_kwh": e("aero_power_w"),
-        "e_roll_kwh": e("rolling_power_w"),
-        "e_grad_kwh": e("grade_power_w"),
-        "e_acc_kwh": e("engine_inertia_power_w"),
-        "e_brake_kwh": e("brake_power_w"),
-        "e_transm_kwh": e("gearbox_loss_w") + e("axle_loss_w"),
-        "e_retarder_kwh": e("retarder_loss_w"),
-        "e_aux_kwh": e("aux_power_w"),
+        "fc_final_l_per_100km": fuel["fuel_l_per_100km"] * job.whtc_factor,
+        "co2_g_per_km": fuel["co2_g_per_km"],
+        "e_pos_ice_kwh": k["engine_energy_pos_kwh"],
+        "e_neg_ice_kwh": k["engine_energy_neg_kwh"],
+        "e_air_kwh": k["aero_energy_kwh"],
+        "e_roll_kwh": k["rolling_energy_kwh"],
+        "e_grad_kwh": k["grade_energy_kwh"],
+        "e_acc_kwh": _e(res.df, "engine_inertia_power_w") / J_PER_KWH,
+        "e_brake_kwh": k["brake_energy_kwh"],
+        "e_transm_kwh": k["gearbox_loss_kwh"] + k["axle_loss_kwh"],
+        "e_retarder_kwh": k["retarder_loss_kwh"],
+        "e_aux_kwh": k["aux_energy_kwh"],
         "mass_kg": job.curb_mass_kg + job.trailer_mass_kg,
         "loading_kg": job.loading_kg,
         "whtc_factor": job.whtc_factor,
         "mission": job.mission,
-        "gear_shifts": res.kpis["gear_shifts"],
-        "completed": res.kpis["completed"],
+        "gear_shifts": k["gear_shifts"],
+        "completed": k["completed"],
     }
     if job.loading_kg > 0:
         out["fc_final_l_per_100tkm"] = out["fc_final_l_per_100km"] / (job.loading_kg / 1000.0)
