@@ -17,9 +17,8 @@ from hatsim.errors import HatsimInputError
 from hatsim.physics import powerbalance as pb
 from hatsim.physics.loads import wheel_tangential_speed
 from hatsim.road import Route
-from hatsim.vehicle import Truck
+from hatsim.vehicle import J_PER_KWH, Truck
 
-J_PER_KWH = 3.6e6
 
 
 @dataclass(frozen=True)

@@ -43,12 +43,13 @@ from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.physics import driveline as dl
 from hatsim.physics.axles import axle_geometry
 from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
-                                   engine_fuel_rate_g_per_s)
+                                   co2_kg_from_fuel_kg, engine_curves,
+                                   engine_fuel_rate_g_per_s, fuel_kg_to_litres)
 from hatsim.physics.gearshift import engine_characteristics
-from hatsim.quasistatic import J_PER_KWH, mean_rolling_constants, cd_area
+from hatsim.quasistatic import cd_area, mean_rolling_constants
 from hatsim.road import Route
-from hatsim.vehicle import (Driveline, Model, NonNegative, Positive, RPM_TO_RADPS, Truck,
-                            bounded, generic_engine)
+from hatsim.vehicle import (J_PER_KWH, RPM_TO_RADPS, Driveline, Model, NonNegative, Positive,
+                            Truck, bounded, generic_engine)
 
 # Acceleration limits against speed of a heavy truck: VECTO's declaration-mode Truck.vacc
 # (VECTO 3.0.1, EUPL; shared/data/vecto/declaration/VACC/Truck.vacc): v [km/h], a_max, a_min.
@@ -350,9 +351,8 @@ def brake_distance_table(accel_table, v_max=70.0, dv=0.05):
 
 def _engine_arrays(truck: Truck):
     eng = truck.engine if truck.engine is not None else generic_engine()
-    fl = np.asarray(eng.full_load, float)
-    dr = np.asarray(eng.drag, float)
-    return eng, fl[:, 0] * RPM_TO_RADPS, fl[:, 1], dr[:, 0] * RPM_TO_RADPS, dr[:, 1]
+    # writable copies: the kernel is compiled for writable arrays here
+    return (eng, *(np.array(a) for a in engine_curves(eng)))
 
 
 @lru_cache(maxsize=16)
@@ -559,10 +559,12 @@ def fuel_kpis(df: pd.DataFrame, truck: Truck, distance_km: float,
     g = float(np.sum(df["fuel_rate_g_per_s"].to_numpy() * df["dt_s"].to_numpy()))
     km = max(distance_km, 1e-9)
     payload_t = truck.trailer.payload_kg / 1000.0
+    litres = fuel_kg_to_litres(g / 1000.0, rho)
+    co2_kg = co2_kg_from_fuel_kg(g / 1000.0, co2f)
     out = {
-        "fuel_g": g, "fuel_kg": g / 1000.0, "fuel_l": g / 1000.0 / rho,
-        "fuel_g_per_km": g / km, "fuel_l_per_100km": g / 1000.0 / rho / km * 100.0,
-        "co2_kg": g / 1000.0 * co2f, "co2_g_per_km": g * co2f / km,
+        "fuel_g": g, "fuel_kg": g / 1000.0, "fuel_l": litres,
+        "fuel_g_per_km": g / km, "fuel_l_per_100km": litres / km * 100.0,
+        "co2_kg": co2_kg, "co2_g_per_km": co2_kg * 1000.0 / km,
         "fuel_density_kg_per_l": rho, "co2_per_kg_fuel": co2f,
     }
     if payload_t > 0:

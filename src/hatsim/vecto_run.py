@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from hatsim.errors import HatsimInputError
-from hatsim.quasistatic import J_PER_KWH
 from hatsim.simulate import Driver, Result, SimOptions, _e, fuel_kpis, simulate
+from hatsim.vehicle import J_PER_KWH
 
 
 def vecto_driver(job) -> Driver:

@@ -35,6 +35,9 @@ G_MPS2 = 9.81
 """Standard gravity used by the paper and by VECTO [m/s^2]."""
 
 RPM_TO_RADPS = math.pi / 30.0
+"""rpm -> rad/s."""
+J_PER_KWH = 3.6e6
+"""J per kWh."""
 
 
 def _fmt(x: float | None, default: str) -> str:

@@ -41,6 +41,7 @@ from hatsim.io.vecto_declaration import (AIR_DENSITY_KG_M3, CO2_PER_KG_FUEL,
                                          FUEL_DENSITY_KG_PER_L, GRAVITY_MPS2, LOADINGS,
                                          mission_from_cycle_name)
 from hatsim.physics.gearshift import EngineCharacteristics
+from hatsim.physics.loads import KMH_PER_MPS
 from hatsim.road import Route
 from hatsim.vehicle import Truck, build, generic_40t
 
@@ -53,7 +54,6 @@ __all__ = [
     "read_vveh", "vsum_row",
 ]
 
-KMH_PER_MPS = 3.6
 NOFILE = "<NOFILE>"
 
 SUPPORTED_FILE_VERSIONS = {

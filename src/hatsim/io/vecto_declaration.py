@@ -20,20 +20,23 @@ from pathlib import Path
 import numpy as np
 
 from hatsim.errors import HatsimInputError
+from hatsim.physics.engine import (VECTO_CO2_PER_KG_DIESEL, VECTO_DIESEL_DENSITY_KG_PER_L,
+                                   whtc_weighted_factor)
 from hatsim.physics.gearshift import engine_characteristics  # noqa: F401 (decl.* API)
+from hatsim.vehicle import G_MPS2
 
 # --------------------------------------------------------------------------------------------
 # Constants VECTO hard-codes (not in any table)
 # --------------------------------------------------------------------------------------------
 
-GRAVITY_MPS2 = 9.81
-"""g [m/s^2], ``VectoCore/Utils/Physics.cs``."""
+GRAVITY_MPS2 = G_MPS2
+"""g = 9.81 m/s^2, ``VectoCore/Utils/Physics.cs``."""
 AIR_DENSITY_KG_M3 = 1.188
 """Air density [kg/m^3], ``Physics.cs``."""
-FUEL_DENSITY_KG_PER_L = 0.832
-"""Diesel density [kg/l], ``Physics.cs``."""
-CO2_PER_KG_FUEL = 3.16
-"""CO2 per fuel [kg/kg], ``Physics.cs``."""
+FUEL_DENSITY_KG_PER_L = VECTO_DIESEL_DENSITY_KG_PER_L
+"""Diesel density 0.832 kg/l, ``Physics.cs``."""
+CO2_PER_KG_FUEL = VECTO_CO2_PER_KG_DIESEL
+"""CO2 per fuel 3.16 kg/kg, ``Physics.cs``."""
 ROLL_RESISTANCE_EXPONENT = 0.9
 """beta of the load correction of the RRC (notes §1.3), ``Physics.cs``."""
 BASE_WIND_SPEED_MPS = 3.0
@@ -564,9 +567,14 @@ def whtc_weights(tables: DeclarationTables, mission: str) -> dict[str, float]:
     return w
 
 
+def _lower(weights: dict[str, float]) -> dict[str, float]:
+    return {k.lower(): v for k, v in weights.items()}
+
+
 def whtc_factor(weights: dict[str, float], urban: float, rural: float, motorway: float) -> float:
-    """Intended WHTC correction factor CF = sum_part w_part WHTC_part, notes §5.2 [-]."""
-    return weights["Urban"] * urban + weights["Rural"] * rural + weights["Motorway"] * motorway
+    """Intended WHTC correction factor CF = sum_part w_part WHTC_part, notes §5.2 [-]
+    (:func:`hatsim.physics.engine.whtc_weighted_factor`)."""
+    return whtc_weighted_factor(_lower(weights), urban, rural, motorway)
 
 
 def whtc_factor_as_released(weights: dict[str, float], urban: float, rural: float,
@@ -574,7 +582,8 @@ def whtc_factor_as_released(weights: dict[str, float], urban: float, rural: floa
     """The factor VECTO 3.0.1 computes: urban and rural weights swapped when read (defect (a),
     notes §5.2) [-]. Defect (b) (every run of a job gets the last mission's factor) is applied
     by the caller."""
-    return weights["Rural"] * urban + weights["Urban"] * rural + weights["Motorway"] * motorway
+    return whtc_weighted_factor(_lower(weights), urban, rural, motorway,
+                                vecto_3_0_1_swap=True)
 
 
 def engine_inertia_kgm2(displacement_l: float) -> float:

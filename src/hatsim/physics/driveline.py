@@ -26,6 +26,7 @@ here are those compiled versions, built lazily on first call). One source serves
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numba
@@ -35,8 +36,7 @@ from scipy.spatial import Delaunay
 from threadpoolctl import ThreadpoolController
 
 from hatsim.errors import HatsimInputError
-
-RPM_TO_RADPS = np.pi / 30.0
+from hatsim.vehicle import RPM_TO_RADPS
 
 DEFAULT_N_SPEED = 43
 """Default number of input-speed grid points (50 rpm steps over 0-2100 rpm)."""
@@ -312,9 +312,18 @@ def _check_ratio(ratio):
 
 
 def _loss_map_triangulation(points, ratio):
-    """Delaunay triangulation of a loss map in (omega_in [rad/s], T_out [N m]); values T_in."""
+    """Delaunay triangulation of a loss map in (omega_in [rad/s], T_out [N m]); values T_in.
+
+    Memoised per map and ratio: :func:`gear_tables` and :func:`axle_table` need each map's
+    triangulation twice (its torque range, then its table). The result is only read."""
     _check_ratio(ratio)
-    pts = np.asarray(points, dtype=float)
+    pts = np.ascontiguousarray(points, dtype=float)
+    return _triangulate_cached(pts.tobytes(), pts.shape, float(ratio))
+
+
+@lru_cache(maxsize=64)
+def _triangulate_cached(data: bytes, shape: tuple, ratio: float):
+    pts = np.frombuffer(data, dtype=float).reshape(shape)
     if pts.ndim != 2 or pts.shape[1] < 3 or pts.shape[0] < 3:
         raise HatsimInputError(f"loss map has shape {pts.shape}: need >= 3 rows of "
                                "(speed_rpm, input_torque_nm, loss_torque_nm)", field="loss_map")

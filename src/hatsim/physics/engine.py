@@ -31,12 +31,11 @@ import numpy as np
 from scipy.spatial import Delaunay
 
 from hatsim.errors import HatsimInputError
-from hatsim.physics.driveline import bilinear, delaunay_linear, hull_range  # noqa: F401
-from hatsim.vehicle import GENERIC_DRAG, GENERIC_FULL_LOAD, Engine, generic_engine
+from hatsim.physics.driveline import delaunay_linear, hull_range
+from hatsim.vehicle import (GENERIC_DRAG, GENERIC_FULL_LOAD, J_PER_KWH, RPM_TO_RADPS,  # noqa: F401
+                            Engine, generic_engine)
 
-RPM_TO_RADPS = np.pi / 30.0
 RADPS_TO_RPM = 30.0 / np.pi
-J_PER_KWH = 3.6e6
 
 DIESEL_DENSITY_KG_PER_L = 0.836
 """Density of reference diesel B7 at 15 degC [kg/l] ([5]_)."""
@@ -673,6 +672,26 @@ def co2_kg_from_fuel_kg(fuel_kg, factor=CO2_PER_KG_DIESEL):
     return fuel_kg * factor
 
 
+def whtc_weighted_factor(weights, urban: float, rural: float, motorway: float, *,
+                         vecto_3_0_1_swap: bool = False) -> float:
+    """CF = w_u WHTC_u + w_r WHTC_r + w_m WHTC_m from the mission's weights
+    ({"urban", "rural", "motorway"}: fractions summing to 1, missing keys 0) and the three
+    WHTC factors; ``vecto_3_0_1_swap`` swaps the urban and rural weights as VECTO 3.0.1 does
+    (see :func:`whtc_correction_factor`) [-]."""
+    allowed = {"urban", "rural", "motorway"}
+    unknown = set(weights) - allowed
+    if unknown:
+        raise HatsimInputError(f"unknown WHTC weight(s) {sorted(unknown)}; allowed: "
+                               "urban, rural, motorway", field="weights")
+    w = {k: float(weights.get(k, 0.0)) for k in allowed}
+    if any(not (0.0 <= v <= 1.0) for v in w.values()) or abs(sum(w.values()) - 1.0) > 1e-6:
+        raise HatsimInputError(f"WHTC weights {w} must lie in [0, 1] and sum to 1",
+                               field="weights")
+    if vecto_3_0_1_swap:
+        w["urban"], w["rural"] = w["rural"], w["urban"]
+    return w["urban"] * urban + w["rural"] * rural + w["motorway"] * motorway
+
+
 def whtc_correction_factor(engine: Engine, weights, *, vecto_3_0_1_swap: bool = False):
     """WHTC correction factor CF = sum_i w_i WHTC_i over urban, rural, motorway [-].
 
@@ -696,16 +715,5 @@ def whtc_correction_factor(engine: Engine, weights, *, vecto_3_0_1_swap: bool = 
     vecto_3_0_1_swap : bool
         Reproduce VECTO 3.0.1's urban/rural swap.
     """
-    allowed = {"urban", "rural", "motorway"}
-    unknown = set(weights) - allowed
-    if unknown:
-        raise HatsimInputError(f"unknown WHTC weight(s) {sorted(unknown)}; allowed: "
-                               "urban, rural, motorway", field="weights")
-    w = {k: float(weights.get(k, 0.0)) for k in allowed}
-    if any(not (0.0 <= v <= 1.0) for v in w.values()) or abs(sum(w.values()) - 1.0) > 1e-6:
-        raise HatsimInputError(f"WHTC weights {w} must lie in [0, 1] and sum to 1",
-                               field="weights")
-    if vecto_3_0_1_swap:
-        w["urban"], w["rural"] = w["rural"], w["urban"]
-    return (w["urban"] * engine.whtc_urban + w["rural"] * engine.whtc_rural
-            + w["motorway"] * engine.whtc_motorway)
+    return whtc_weighted_factor(weights, engine.whtc_urban, engine.whtc_rural,
+                                engine.whtc_motorway, vecto_3_0_1_swap=vecto_3_0_1_swap)
