@@ -146,11 +146,7 @@ def interp1(x, xs, ys):
 def seg_index(s, sg):
     """Index i of the route sample with sg[i] <= s < sg[i+1] (clamped)."""
     i = np.searchsorted(sg, s, side="right") - 1
-    if i < 0:
-        return 0
-    if i > sg.size - 1:
-        return sg.size - 1
-    return i
+    return i if i > 0 else 0
 
 
 @_inl
@@ -333,20 +329,20 @@ def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, 
 
 @_inl
 def em_limits(P, v_t3):
-    """Trailer motor: (max wheel force driving, max wheel force braking >= 0, w_motor)."""
+    """Trailer motor: (max wheel force driving, max wheel force braking >= 0) [N]."""
     if P[P_EM_ON] <= 0:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0
     r3 = P[P_R3]
     wm = v_t3 / r3 * P[P_EM_RATIO]
     if wm >= P[P_EM_WMAX]:
-        return 0.0, 0.0, wm
+        return 0.0, 0.0
     tmax = P[P_EM_TMAX]
     if wm > 1e-6 and P[P_EM_PMAX] / wm < tmax:
         tmax = P[P_EM_PMAX] / wm
     eta = P[P_EM_ETA_DRIVE]
     f_drive = tmax * P[P_EM_RATIO] * eta / r3
     f_brake = tmax * P[P_EM_RATIO] / eta / r3
-    return f_drive, f_brake, wm
+    return f_drive, f_brake
 
 
 @_inl
@@ -756,7 +752,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
 
         # ---------------------------------------------------------------- e-axle (strategy)
         v_t3 = wheel_tangential_speed(v_mid, e3)
-        f3_max, f3_brk, w_m = em_limits(P, v_t3)
+        f3_max, f3_brk = em_limits(P, v_t3)
         f3_lim_trac = P[P_MU3] * n3
         trac = 0
         f3_hi = min(f3_max, f3_lim_trac)

@@ -342,10 +342,12 @@ def build(model: type[Model], data: dict[str, Any], source: str | None = None,
         raise from_validation_error(exc, source=source, prefix=prefix) from None
 
 
-def with_overrides(truck: Truck, overrides: dict[str, Any], source: str | None = None) -> Truck:
+def with_overrides(truck: Truck, overrides: dict[str, Any], source: str | None = None,
+                   prefix: str = "") -> Truck:
     """Return ``truck`` with nested fields replaced, e.g. ``{"trailer": {"mass_kg": 20000}}``.
 
-    Unknown fields and out-of-range values raise :class:`HatsimInputError`.
+    Unknown fields and out-of-range values raise :class:`HatsimInputError` naming ``source``
+    and the field under ``prefix`` (its dotted location in that source).
     """
     def merge(base: dict, new: dict) -> dict:
         out = dict(base)
@@ -356,7 +358,7 @@ def with_overrides(truck: Truck, overrides: dict[str, Any], source: str | None =
                 out[k] = v
         return out
 
-    return build(Truck, merge(truck.model_dump(), overrides), source=source)
+    return build(Truck, merge(truck.model_dump(), overrides), source=source, prefix=prefix)
 
 
 # --------------------------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from typing import Any
 from hatsim.errors import HatsimInputError
 from hatsim.road import Route, paper_profile
 from hatsim.simulate import Driver, SimOptions, Strategy, strategy_by_name
-from hatsim.vehicle import Truck, build, preset
+from hatsim.vehicle import Truck, build, preset, with_overrides
 
 TOP_KEYS = {"truck", "route", "driver", "strategy", "options", "name"}
 
@@ -103,11 +103,11 @@ def load_scenario(path: str | Path) -> Scenario:
     tspec: dict[str, Any] = dict(data.get("truck", {}))
     name = tspec.pop("preset", "generic_40t")
     try:
-        truck = preset(name, **tspec)
+        truck = preset(name)
     except HatsimInputError as exc:
-        msg = str(exc).split(": ", 1)[-1] if str(exc).startswith("preset ") else str(exc)
-        raise HatsimInputError(f"truck.{msg}" if exc.field != "preset" else f"truck.{msg}",
-                               source=src) from None
+        raise HatsimInputError(f"truck.{exc}", source=src) from None
+    if tspec:
+        truck = with_overrides(truck, tspec, source=src, prefix="truck")
     route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
     dspec = dict(data.get("driver", {}))
     if "cruise_speed_kmh" in dspec:

@@ -82,19 +82,21 @@ class _Csv:
 
 
 def _read_csv(path: Path, ncols: int, names: tuple[str, ...], *, min_rows: int = 1,
-              header_required: bool = True) -> _Csv:
+              optional: int = 0) -> _Csv:
     """Read a numeric VECTO CSV by position: the first ``ncols`` columns, as floats.
 
     ``names`` are the column meanings used in error messages (the file's own header may not
-    match them). Extra columns are ignored.
+    match them). Up to ``optional`` further columns are read too when the header has them;
+    other extra columns are ignored.
     """
     path = Path(path)
     text = decl.read_text(path)
     header: list[str] | None = None
     rows, lines = [], []
     for no, cells in decl.csv_lines(text):
-        if header is None and header_required:
+        if header is None:
             header = cells
+            ncols = min(max(ncols, len(header)), ncols + optional)
             continue
         if len(cells) < ncols:
             raise HatsimInputError(f"line {no}: {len(cells)} columns, expected at least {ncols} "
@@ -216,12 +218,10 @@ def read_vfld(path: str | Path) -> FullLoadCurve:
     [Nm], optional PT1 [s], by position."""
     path = Path(path)
     names = ("engine speed [rpm]", "full load torque [Nm]", "drag torque [Nm]", "PT1 [s]")
-    csv3 = _read_csv(path, 3, names, min_rows=2)
-    _increasing(csv3, 0, names[0])
-    pt1 = None
-    if csv3.header and len(csv3.header) >= 4:
-        pt1 = _read_csv(path, 4, names, min_rows=2).data[:, 3]
-    d = csv3.data
+    csv = _read_csv(path, 3, names, min_rows=2, optional=1)
+    _increasing(csv, 0, names[0])
+    d = csv.data
+    pt1 = d[:, 3].copy() if d.shape[1] > 3 else None
     return FullLoadCurve(d[:, 0].copy(), d[:, 1].copy(), d[:, 2].copy(), pt1, path)
 
 
@@ -1158,7 +1158,7 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
         group_load_shares=group_shares, reduced_wheel_mass_kg=m_red, dynamic_radius_m=r_dyn,
         trailer_tyre_radius_m=r_trailer, cda_m2=veh.cda_m2, cda_table=cda_table,
         engine_inertia_kgm2=inertia, engine_characteristics=ch,
-        pt1_table=decl.pt1_table(tables),
+        pt1_table=truck.engine.pt1_time_constant,
         retarder=retarder, gearbox_type=gbx.gearbox_type,
         shift_interruption_s=decl.AMT_TRACTION_INTERRUPTION_S,
         min_time_between_shifts_s=decl.MIN_TIME_BETWEEN_SHIFTS_S,

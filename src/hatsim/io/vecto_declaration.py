@@ -68,7 +68,6 @@ START_ACCELERATION_MPS2 = 0.6
 LAC_DECELERATION_MPS2 = -0.5
 LAC_MIN_SPEED_KMH = 50.0
 OVERSPEED_KMH = 5.0
-ECO_ROLL_MIN_SPEED_KMH = 50.0
 
 MISSIONS = ("LongHaul", "RegionalDelivery", "UrbanDelivery", "MunicipalUtility", "Construction",
             "HeavyUrban", "Urban", "Suburban", "Interurban", "Coach")
