@@ -42,12 +42,18 @@ def mean_rolling_constants(truck: Truck) -> tuple[float, float]:
             float(sum(wi * g.rr_b for wi, g in zip(w, groups))))
 
 
-def cd_area(truck: Truck, speed_mps) -> np.ndarray:
-    """Drag area C_x A [m^2], from the CdA table when the truck has one."""
+def cd_area_curve(truck: Truck) -> tuple[np.ndarray, np.ndarray]:
+    """Drag area against speed as (speed [m/s], C_x A [m^2]) arrays, held constant beyond
+    the ends: the CdA table when the truck has one, else the constant cd A."""
     if truck.aero.cda_table is not None:
         t = np.asarray(truck.aero.cda_table, float)
-        return np.interp(speed_mps, t[:, 0], t[:, 1])
-    return truck.aero.cd * truck.aero.frontal_area_m2 + 0.0 * np.asarray(speed_mps, float)
+        return t[:, 0].copy(), t[:, 1].copy()
+    return np.array([0.0, 1.0]), np.full(2, truck.aero.cd * truck.aero.frontal_area_m2)
+
+
+def cd_area(truck: Truck, speed_mps) -> np.ndarray:
+    """Drag area C_x A [m^2] at ``speed_mps`` (:func:`cd_area_curve`)."""
+    return np.interp(speed_mps, *cd_area_curve(truck))
 
 
 def run_quasistatic(truck: Truck, route: Route, speed_mps: float) -> QuasiStaticResult:

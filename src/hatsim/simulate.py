@@ -46,7 +46,7 @@ from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
                                    co2_kg_from_fuel_kg, engine_curves,
                                    engine_fuel_rate_g_per_s, fuel_kg_to_litres)
 from hatsim.physics.gearshift import engine_characteristics
-from hatsim.quasistatic import cd_area, mean_rolling_constants
+from hatsim.quasistatic import cd_area, cd_area_curve, mean_rolling_constants
 from hatsim.road import Route
 from hatsim.vehicle import (J_PER_KWH, RPM_TO_RADPS, Driveline, Model, NonNegative, Positive,
                             Truck, bounded, generic_engine)
@@ -465,12 +465,7 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     moving_speed = max(min(driver.cruise_speed_mps, float(np.max(vt))), 1.0)
     P[K.P_T_END_MAX] = 20.0 * route.length_m / moving_speed + float(np.sum(stop)) + 600.0
 
-    if truck.aero.cda_table is not None:
-        cda = np.asarray(truck.aero.cda_table, float)
-        cda_v, cda_t = cda[:, 0].copy(), cda[:, 1].copy()
-    else:
-        cda_v = np.array([0.0, 1.0])
-        cda_t = np.full(2, truck.aero.cd * truck.aero.frontal_area_m2)
+    cda_v, cda_t = cd_area_curve(truck)
 
     geom = np.array(axle_geometry(truck), float)
     c = np.ascontiguousarray
