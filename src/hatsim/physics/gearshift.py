@@ -68,13 +68,6 @@ def _speeds_at_power(n, t, p_w) -> list[float]:
     return sorted(out)
 
 
-def _integral(n, t, lo, hi) -> float:
-    grid = np.unique(np.concatenate([[lo, hi], n[(n > lo) & (n < hi)]]))
-    tq = np.interp(grid, n, t)
-    return float(np.trapezoid(tq, grid)) if hasattr(np, "trapezoid") else float(
-        np.trapz(tq, grid))
-
-
 def engine_characteristics(speed_rpm, full_load_nm, idle_rpm: float) -> EngineCharacteristics:
     """Rated speed, P_max, n95h, n_lo, n_pref and the shift polygons from a full-load curve.
 
@@ -99,9 +92,10 @@ def engine_characteristics(speed_rpm, full_load_nm, idle_rpm: float) -> EngineCh
                 best_p, best_n = p, x
     n95h = max(_speeds_at_power(n, t, N95H_POWER_SHARE * best_p))
     n_lo = min(_speeds_at_power(n, t, NLO_POWER_SHARE * best_p))
-    target = PREFERRED_SPEED_SHARE * _integral(n, t, idle_rpm, n95h)
     grid = np.unique(np.concatenate([[idle_rpm, n95h], n[(n > idle_rpm) & (n < n95h)]]))
     tq = np.interp(grid, n, t)
+    trapezoid = getattr(np, "trapezoid", None) or np.trapz
+    target = PREFERRED_SPEED_SHARE * float(trapezoid(tq, grid))
     acc = 0.0
     n_pref = n95h
     for i in range(grid.size - 1):
