@@ -497,9 +497,11 @@ def bsfc_g_per_kwh(fuel_rate_g_per_s, speed_radps, torque_nm):
 def fuel_grid(engine: Engine, speed_grid_radps, torque_grid_nm, *, above_map="extend"):
     """Fuel rate sampled from the engine's exact model on a regular grid [g/s].
 
-    For the compiled simulation kernel, which reads it with
-    :func:`hatsim.physics.driveline.bilinear_clamped` (or ``bilinear``). Inside the map (or
-    for a Willans engine everywhere) the nodes hold the exact model; motoring nodes hold 0.
+    A table for compiled code that needs fuel inside a loop (an optimiser over the road,
+    say), read with :func:`hatsim.physics.driveline.bilinear_clamped` (or ``bilinear``). The
+    simulation itself does not use it: it evaluates the exact model on its time series
+    after the run. Inside the map (or for a Willans engine everywhere) the nodes hold the
+    exact model; motoring nodes hold 0.
 
     Parameters
     ----------
