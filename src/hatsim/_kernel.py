@@ -101,8 +101,8 @@ dynamic_full_load_power = _inl(_eng.dynamic_full_load_power)
  P_EM_ON, P_EM_TMAX, P_EM_PMAX, P_EM_WMAX, P_EM_RATIO, P_EM_ETA_DRIVE, P_EM_ETA_ELEC,
  P_DT_MAX, P_DS_MAX, P_KP, P_KI, P_LAC_ON, P_LAC_DEC, P_LAC_VMIN, P_OVERSPEED,
  P_OVERSPEED_VMIN, P_T_END_MAX, P_STRATEGY, P_W_UP_EMERG, P_STOP_CLUTCH_V,
- P_T_SHIFT_CHECK, P_PT1_ON, P_RET, P_RET_RATIO) = range(53)
-N_PARAMS = 53
+ P_T_SHIFT_CHECK, P_PT1_ON, P_RET, P_RET_RATIO, P_OVS_BRAKE) = range(54)
+N_PARAMS = 54
 
 # retarder positions (P_RET)
 RET_NONE = 0
@@ -858,15 +858,20 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 else:
                     # engine on its drag curve: coast, or brake for the rest
                     a_coast = (f2 + f3 - f_res) / m_in
-                    # above the allowed speed the driver coasts back along the drag curve;
-                    # it brakes only if coasting would raise the speed beyond the allowed
-                    # value (VECTO notes, Sects. 3.3-3.4)
+                    # where overspeed is allowed (downhill) the driver coasts back along the
+                    # drag curve and brakes only if coasting would raise the speed beyond
+                    # target + overspeed (VECTO notes, Sect. 3.4). Above the target where it
+                    # is not allowed, it brakes back to the target when P_OVS_BRAKE is set
+                    # (VECTO 3.0.1: the underloaded drive action becomes a brake action to
+                    # the target) and coasts back otherwise
+                    back_brake = (P[P_OVS_BRAKE] > 0 and not overspeed_ok
+                                  and v > vt + 1e-3)
                     if mode == MODE_BRAKE or a_coast > a_cmd and (
                             (a_coast > 0.0 and v + a_coast * dt > v_upper + 1e-3)
-                            or want_brake):
+                            or want_brake or back_brake):
                         # brake so that the commanded deceleration is met
                         a_goal = a_cmd
-                        if not want_brake and mode != MODE_BRAKE:
+                        if not want_brake and mode != MODE_BRAKE and not back_brake:
                             a_goal = min(max((v_upper - v) / dt, a_cmd), a_coast)
                         f_brake = max(0.0, f2 + f3 - f_res - m_in * a_goal)
                         mode = MODE_BRAKE

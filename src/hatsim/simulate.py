@@ -73,6 +73,11 @@ class Driver(Model):
     lookahead_min_speed_mps: NonNegative = 50 / 3.6
     overspeed_mps: bounded(0, 10) = 5 / 3.6
     overspeed_min_speed_mps: NonNegative = 50 / 3.6
+    overspeed_return: Literal["coast", "brake"] = "coast"
+    """Above the target where no overspeed is allowed (not downhill, or a low target), and
+    when returning to the target needs less than the engine's drag: 'coast' back along the
+    drag curve, or 'brake' back to the target at up to the deceleration limit (VECTO 3.0.1,
+    whose underloaded drive action then becomes a brake action to the target)."""
     stop_clutch_speed_mps: bounded(0, 10) = 10 / 3.6
     """Below this speed while braking, the clutch opens once the engine would stall."""
 
@@ -434,6 +439,7 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
     P[K.P_LAC_VMIN] = driver.lookahead_min_speed_mps
     P[K.P_OVERSPEED] = driver.overspeed_mps
     P[K.P_OVERSPEED_VMIN] = driver.overspeed_min_speed_mps
+    P[K.P_OVS_BRAKE] = 1.0 if driver.overspeed_return == "brake" else 0.0
     P[K.P_STOP_CLUTCH_V] = driver.stop_clutch_speed_mps
     ret = dlin.retarder
     if ret is not None:

@@ -36,6 +36,7 @@ def vecto_driver(job) -> Driver:
                   lookahead_decel_mps2=abs(job.lac_deceleration_mps2),
                   lookahead_min_speed_mps=job.lac_min_speed_mps,
                   overspeed_mps=job.overspeed_mps, overspeed_min_speed_mps=50 / 3.6,
+                  overspeed_return="brake",
                   stop_clutch_speed_mps=10 / 3.6)
 
 

@@ -231,16 +231,20 @@ def test_bad_options_and_driver_name_field():
         simulate(preset("generic_40t"), flat(), "ecms2")
 
 
-def test_downhill_overspeed_capped_then_coasts_back_without_braking():
-    # VECTO notes 3.4: downhill the truck may run to target + 5 km/h (brakes hold that cap);
-    # back on the flat it aims at the target again and, as that asks for less than the drag
-    # power, coasts back along the drag curve instead of braking
+def _overspeed_run(overspeed_return):
     truck = preset("generic_40t")
     s = np.arange(0.0, 7001.0, 10.0)
     grade = np.where((s >= 2000) & (s < 3500), -0.03, 0.0)
     route = Route.from_grade(s, grade)
-    drv = Driver(cruise_speed_mps=80 / 3.6)
-    df = simulate(truck, route, "none", drv).df
+    drv = Driver(cruise_speed_mps=80 / 3.6, overspeed_return=overspeed_return)
+    return simulate(truck, route, "none", drv).df
+
+
+def test_downhill_overspeed_capped_then_coasts_back_without_braking():
+    # VECTO notes 3.4: downhill the truck may run to target + 5 km/h (brakes hold that cap);
+    # back on the flat it aims at the target again and, as that asks for less than the drag
+    # power, coasts back along the drag curve instead of braking (the default driver)
+    df = _overspeed_run("coast")
     v = df["speed_mps"].to_numpy() * 3.6
     x = df["distance_m"].to_numpy()
     e_brake = df["brake_power_w"].to_numpy() * df["dt_s"].to_numpy()
@@ -254,6 +258,26 @@ def test_downhill_overspeed_capped_then_coasts_back_without_braking():
     assert back.size and x[back[0]] < 6000            # back at the target by coasting
     mode = df["driver_mode"].to_numpy()
     assert np.all(mode[after & (v > 81.0)] == 2)       # coasting (engine on drag) meanwhile
+
+
+def test_overspeed_return_brake_brakes_back_to_target_on_the_flat():
+    # VECTO 3.0.1 (DriverModeDrive): where overspeed is not allowed, an underloaded drive
+    # action becomes a brake action to the target, at up to the .vacc deceleration
+    df = _overspeed_run("brake")
+    v = df["speed_mps"].to_numpy() * 3.6
+    x = df["distance_m"].to_numpy()
+    a = df["accel_mps2"].to_numpy()
+    e_brake = df["brake_power_w"].to_numpy() * df["dt_s"].to_numpy()
+    after = (x > 3500) & (x < 6900)
+    assert e_brake[after].sum() > 2e5                   # braked back...
+    back = np.flatnonzero(after & (v < 80.5))
+    assert back.size and x[back[0]] < 3600              # ...within ~100 m (85 -> 80 km/h)
+    assert a[after].min() >= -0.5 - 1e-6                # at no more than the .vacc limit
+    coast = _overspeed_run("coast")
+    xc = coast["distance_m"].to_numpy()
+    # the coasting driver keeps the kinetic energy: it is later back at the target
+    assert xc[np.flatnonzero((xc > 3500) & (coast["speed_mps"].to_numpy() * 3.6 < 80.5))[0]] \
+        > x[back[0]] + 100
 
 
 PT1_VECTO = [(400, 0.0), (800, 0.47), (1000, 0.58), (1200, 0.53), (1400, 0.46), (1500, 0.43),

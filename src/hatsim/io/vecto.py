@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,7 +52,7 @@ __all__ = [
     "VehicleAxle", "VehicleFile", "VsumKey", "load_vecto_job", "load_vecto_runs",
     "mission_from_cycle_name", "read_cycle", "read_job", "read_vacc", "read_vdri", "read_veng",
     "read_vfld", "read_vgbx", "read_vmap", "read_vmod", "read_vrlm", "read_vsum", "read_vtlm",
-    "read_vveh", "vsum_row",
+    "read_vveh", "vsum_row", "write_job_variant",
 ]
 
 NOFILE = "<NOFILE>"
@@ -606,6 +607,65 @@ class JobFile:
     start_stop_enabled: bool
     lac_enabled: bool
     overspeed_mode: str
+
+
+def _merge(base: Any, update: Any, where: str, path: Path) -> Any:
+    """``base`` with ``update`` merged in: objects key by key (keys must exist), lists of
+    objects item by item (same length), anything else replaced."""
+    if isinstance(update, dict):
+        if not isinstance(base, dict):
+            raise HatsimInputError(f"{where} is not an object here", source=str(path),
+                                   field=where)
+        out = dict(base)
+        for k, val in update.items():
+            if k not in base:
+                raise HatsimInputError(f"no field {where + '.' if where else ''}{k} to change "
+                                       f"(fields: {', '.join(base)})", source=str(path),
+                                       field=f"{where}.{k}".lstrip("."))
+            out[k] = _merge(base[k], val, f"{where}.{k}".lstrip("."), path)
+        return out
+    if isinstance(update, list) and isinstance(base, list) and update and \
+            all(isinstance(u, dict) for u in update):
+        if len(update) != len(base):
+            raise HatsimInputError(f"{where} has {len(base)} entries, the change gives "
+                                   f"{len(update)}", source=str(path), field=where)
+        return [_merge(b, u, f"{where}[{i}]", path) for i, (b, u) in
+                enumerate(zip(base, update))]
+    return update
+
+
+def write_job_variant(job_path: str | Path, dest_dir: str | Path, *,
+                      vehicle: dict[str, Any] | None = None) -> Path:
+    """Copy a job's folder to ``dest_dir`` with fields of its ``.vveh`` Body changed, and
+    return the new job's path: the same truck with, say, another retarder or other tyres,
+    for a sensitivity study or a comparison with a published variant of the job.
+
+    ``vehicle`` is merged into the Body: objects key by key (every key must exist, e.g.
+    ``{"Retarder": {"Type": "Secondary"}}``), lists of objects entry by entry (``{"AxleConfig":
+    {"Axles": [{"RRCISO": 0.00555}, {"RRCISO": 0.00628}]}}``). Only the files directly in the
+    job's folder are copied; the job must name its vehicle file inside that folder."""
+    job_path = Path(job_path)
+    job = read_job(job_path)
+    src = job_path.parent
+    dest = Path(dest_dir)
+    if job.vehicle_file.parent.resolve() != src.resolve():
+        raise HatsimInputError(f"the vehicle file {job.vehicle_file} is not in the job's folder",
+                               source=str(job_path), field="VehicleFile")
+    vpath = job.vehicle_file
+    text = None
+    if vehicle:
+        # the change is checked in full before anything is written
+        _read_json(vpath, "vehicle")               # the header and version
+        doc = json.loads(decl.read_text(vpath))
+        doc["Body"] = _merge(doc["Body"], vehicle, "", vpath)
+        text = json.dumps(doc, indent=2)
+    dest.mkdir(parents=True, exist_ok=True)
+    for f in src.iterdir():
+        if f.is_file() and not (text is not None and f.name == vpath.name):
+            shutil.copyfile(f, dest / f.name)
+    if text is not None:
+        (dest / vpath.name).write_text(text, encoding="utf-8")
+    return dest / job_path.name
 
 
 def read_job(path: str | Path) -> JobFile:
