@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hatsim.io.vecto import read_vmod, read_vsum, vsum_row
+import tempfile
+
+from hatsim.io.vecto import read_vmod, read_vsum, vsum_row, write_job_variant
 from hatsim.report.figures import comparison_figure
 from hatsim.vecto_run import run_vecto
 
@@ -31,6 +33,15 @@ ROWS = [("FC-Map [g/km]", "fc_map_g_per_km", "FC-Map [g/km]", 1),
         ("Etransm [kWh]", "e_transm_kwh", "Etransm [kWh]", 3),
         ("EposICE [kWh]", "e_pos_ice_kwh", "EposICE [kWh]", 2)]
 LOADINGS = ("empty", "reference", "full")
+# VECTO 3.0.1's own results for the job of its release notes (notes §7.3): the test-folder job
+# with a secondary retarder and RRC 0.00555 / 0.00628 on the tractor's axles
+ZIP_JOB_VEHICLE = {"Retarder": {"Type": "Secondary"},
+                   "AxleConfig": {"Axles": [{"RRCISO": 0.00555}, {"RRCISO": 0.00628}]}}
+V301 = {"empty": {"fc_map_g_per_km": 224.904, "time_s": 1553.35},
+        "reference": {"fc_map_g_per_km": 305.383, "time_s": 1558.56, "e_air_kwh": 13.680,
+                      "e_roll_kwh": 11.543, "e_brake_kwh": 7.060, "e_retarder_kwh": 0.565,
+                      "e_transm_kwh": 3.009, "e_aux_kwh": 2.211, "e_pos_ice_kwh": 40.671},
+        "full": {"fc_map_g_per_km": 387.645, "time_s": 1577.79}}
 BANDS = [0, 10, 20, 30, 40, 50, 60, 70, 80, 95]
 
 
@@ -66,6 +77,20 @@ def main() -> None:
     print("| --- | --- | --- |")
     for a, b, x, y in zip(BANDS[:-1], BANDS[1:], eh, ev):
         print(f"| {a}-{b} | {x:.3f} | {y:.3f} |")
+    with tempfile.TemporaryDirectory() as tmp:
+        zjob = write_job_variant(job, tmp, vehicle=ZIP_JOB_VEHICLE)
+        zk = {ld: run_vecto(zjob, cyc, ld, declaration_dir=v / "declaration")[1]
+              for ld in LOADINGS}
+    print("\nagainst VECTO 3.0.1 (release-notes job)")
+    print("| quantity | " + " | ".join(f"{ld} hatsim / 3.0.1" for ld in LOADINGS) + " |")
+    print("| --- | --- | --- | --- |")
+    for key in V301["reference"]:
+        cells = []
+        for ld in LOADINGS:
+            ref = V301[ld].get(key)
+            cells.append("" if ref is None else
+                         f"{zk[ld][key]:.3f} / {ref:.3f} ({100 * (zk[ld][key] / ref - 1):+.1f} %)")
+        print(f"| {key} | " + " | ".join(cells) + " |")
     out = ROOT / "docs" / "img" / "vecto_rd_reference.png"
     comparison_figure(df["distance_m"] / 1000, [df["speed_mps"] * 3.6, df["gear"],
                                                 df["engine_power_w"] / 1000],
