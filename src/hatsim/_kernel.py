@@ -280,12 +280,13 @@ def retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t):
 
 
 @_inl
-def axle_loads_at(P, geom, th, accel, f_aero):
+def axle_loads_at(P, geom, th, accel, f_aero, x3):
     """N1, N2, N3 [N] of the truck on angle th, accelerating, with drag f_aero split by
-    P_AERO_SHARE (tractor / trailer)."""
+    P_AERO_SHARE (tractor / trailer) and the net road force x3 on the trailer tyres (e-axle
+    force less their rolling resistance and brake share, positive forward)."""
     d2 = P[P_AERO_SHARE] * f_aero
     nn = axle_loads(geom[0], geom[1], geom[2], geom[3], geom[4], geom[5], geom[6], geom[7],
-                    geom[8], geom[9], th, accel, f_aero - d2, d2, P[P_AERO_H], P[P_G], 0.0)
+                    geom[8], geom[9], th, accel, f_aero - d2, d2, P[P_AERO_H], P[P_G], x3)
     return nn[0], nn[1], nn[2]
 
 
@@ -583,6 +584,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     clutch = 0           # 0 open, 1 slipping, 2 closed
     w_e = P[P_W_IDLE]
     a_prev = 0.0
+    x3_prev = 0.0        # net road force on the trailer tyres, previous step [N]
     integ = 0.0
     t_last_shift = -1e9
     t_next_check = 0.0
@@ -653,9 +655,11 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             row[O_PAUX] = p_aux
             row[O_PFLY] = p_fly
             row[O_MODE] = MODE_STAND
-            row[O_N1], row[O_N2], row[O_N3] = axle_loads_at(P, geom, th, 0.0, 0.0)
+            row[O_N1], row[O_N2], row[O_N3] = axle_loads_at(P, geom, th, 0.0, 0.0, 0.0)
             p_prev = t_e * w_e
             dt_prev = dt
+            a_prev = 0.0
+            x3_prev = 0.0
             k += 1
             continue
 
@@ -742,10 +746,11 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         v_mid = max(v + 0.5 * a_cmd * dt, 0.0)
         cda = interp1(v_mid, cda_v, cda_t)
         f_aero = aero_drag_force(v_mid, cda, rho)
-        n1, n2, n3 = axle_loads_at(P, geom, th, a_prev, f_aero)
+        # load transfer from the previous step's acceleration and trailer tyre force
+        n1, n2, n3 = axle_loads_at(P, geom, th, a_prev, f_aero, x3_prev)
+        f_roll3 = rolling_coefficient(v_mid, P[P_RR_A3], P[P_RR_B3]) * n3
         f_roll = (rolling_coefficient(v_mid, P[P_RR_A1], P[P_RR_B1]) * n1
-                  + rolling_coefficient(v_mid, P[P_RR_A2], P[P_RR_B2]) * n2
-                  + rolling_coefficient(v_mid, P[P_RR_A3], P[P_RR_B3]) * n3)
+                  + rolling_coefficient(v_mid, P[P_RR_A2], P[P_RR_B2]) * n2 + f_roll3)
         f_grade = slope_force(m, th, g_acc)
         f_res = f_aero + f_roll + f_grade
         f_req = m_in * a_cmd + f_res
@@ -1029,6 +1034,10 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         v = v2
         w_e = w_e_new
         a_prev = a
+        # net road force on the trailer tyres: e-axle force, less their rolling resistance
+        # and their share of the service brake, taken in proportion to the axle loads (a
+        # load-proportional EBS distribution)
+        x3_prev = f3 - f_roll3 - f_brake * n3 / max(n1 + n2 + n3, 1.0)
         p_prev = p_eng
         dt_prev = dt
         if v <= 0.0 and not in_shift:

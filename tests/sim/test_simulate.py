@@ -207,6 +207,42 @@ def test_axle_loads_static_sum_and_rearward_transfer_on_climb():
         assert up["n1_n"][sel_u].mean() < df["n1_n"][sel_f].mean()
 
 
+def test_axle_loads_include_the_trailer_tyre_force():
+    # an e-axle pushing the trailer takes drawbar pull off the kingpin, which acts at the
+    # fifth-wheel height: load moves onto the trailer axle (physics.axles, N3 += h5 X3 / Lt).
+    # Each step's loads are axle_loads at the previous step's acceleration and net trailer
+    # tyre force (e-axle force less the trailer tyres' rolling resistance)
+    from hatsim.physics.axles import axle_geometry, axle_loads_for_truck
+    from hatsim.physics.loads import rolling_coefficient
+    from hatsim.simulate import PlannedForce
+
+    truck = preset("generic_40t", eaxle=dict(enabled=True))
+    push = PlannedForce([0.0, 3000.0], [3e3, 3e3])
+    drv = Driver(cruise_speed_mps=60 / 3.6)
+    df = simulate(truck, flat(3000.0), push, drv).df
+    df0 = simulate(truck, flat(3000.0), "none", drv).df
+    steady = (df["distance_m"] > 1500) & (df["driver_mode"] == 1) & \
+        (np.abs(df["accel_mps2"]) < 2e-4)
+    assert steady.sum() > 20
+    i = np.flatnonzero(steady.to_numpy())[10]
+    prev, row = df.iloc[i - 1], df.iloc[i]
+    assert row["trailer_force_n"] == pytest.approx(3e3, rel=1e-6)
+    tt = truck.tyres_trailer
+    x3 = prev["trailer_force_n"] - rolling_coefficient(prev["speed_mps"], tt.rr_a, tt.rr_b) \
+        * prev["n3_n"]
+    v_bar = 0.5 * (prev["speed_mps"] + row["speed_mps"])
+    expect = axle_loads_for_truck(truck, 0.0, prev["accel_mps2"], row["aero_power_w"] / v_bar,
+                                  0.5, x3)
+    for k in ("n1_n", "n2_n", "n3_n"):
+        assert row[k] == pytest.approx(getattr(expect, k), rel=1e-4)
+    # against the towed trailer at the same steady speed: N3 up by h5 X3 / Lt, sum unchanged
+    geom = axle_geometry(truck)
+    h5, lt = geom[6], geom[7]
+    n3_0 = df0["n3_n"][(df0["distance_m"] > 1500) & (np.abs(df0["accel_mps2"]) < 2e-4)].mean()
+    assert row["n3_n"] - n3_0 == pytest.approx(h5 * 3e3 / lt, rel=0.02)
+    assert row["n1_n"] + row["n2_n"] + row["n3_n"] == pytest.approx(truck.mass_kg * G, rel=1e-9)
+
+
 def test_traction_limit_on_ice():
     truck = preset("generic_40t", tyres_drive=dict(mu_peak=0.1))
     res = simulate(truck, ramp(0.05, 1500.0), "none", Driver(cruise_speed_mps=50 / 3.6))
