@@ -402,9 +402,11 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
-    (engine below idle or above the upper limit). ``dv_shift`` (<= 0) is the speed the truck
-    loses while the traction is interrupted (the resistances' deceleration times the
-    interruption): an upshift must land the new gear, at that lower speed, outside the zone
+    (engine below idle or above the upper limit). ``dv_shift`` (<= 0) is what the drive
+    wheels' speed ``v_t2`` loses by the end of the traction interruption: the resistances'
+    deceleration times the interruption, and the wheels' slip, gone while the clutch is open
+    (the clutch closes at the vehicle's speed). An upshift must land the new gear, at that
+    lower speed, outside the zone
     where the downshift rule would take it back (:func:`lands_in_gear`), as an AMT controller
     predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
     neutral and shifts down again.
@@ -669,6 +671,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         else:
             dt = min(P[P_DT_MAX], math.sqrt(2.0 * P[P_DS_MAX] / max(interp1(0.0, acc_v, acc_max),
                                                                     0.1)))
+        if shift_left > 0.0 and dt > shift_left:
+            dt = shift_left      # a traction interruption ends exactly on time (VECTO too)
         if t + dt > P[P_T_END_MAX]:
             break
         # ---------------------------------------------------------------- driver
@@ -780,7 +784,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
             g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
                                 fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in,
-                                allow, min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT])
+                                allow, min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT]
+                                + min(v - v_t2, 0.0))
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]

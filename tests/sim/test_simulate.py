@@ -433,11 +433,14 @@ def test_loss_tables_cached_per_driveline_and_read_only():
     assert r3.kpis["axle_loss_kwh"] > 1.5 * r1.kpis["axle_loss_kwh"]
 
 
-@pytest.mark.parametrize("grade, pt1", [(0.12, False), (0.08, True)])
+@pytest.mark.parametrize("grade, pt1", [(0.12, False), (0.08, True), (0.12, True)])
 def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
     # a shift's 1 s interruption costs ~1.2 m/s on 12 %: an upshift that would land in the
     # new gear's downshift zone at that lower speed is not taken (on 12 % it used to take
-    # 28 shifts and 586 s; with the PT1 full load on 12 % the AMT still hunts, see the docs)
+    # 28 shifts and 586 s). The landing speed is the vehicle's: the drive wheels' slip
+    # (~5 % here, at the adhesion limit) is gone while the clutch is open. Taking the slipping
+    # wheel speed instead, the truck with the PT1 full load hunted 5-4-3-2 on 12 %, nearly
+    # stopping in every cycle (196 shifts, 1026 s against 553 s)
     s = np.linspace(0, 3000, 31)
     stop = np.zeros_like(s)
     stop[10] = stop[20] = 5.0
@@ -447,4 +450,5 @@ def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
                    Driver(cruise_speed_mps=60 / 3.6))
     assert res.kpis["completed"]
     assert res.kpis["gear_shifts"] <= 30
+    assert res.kpis["trip_time_s"] < 600
     _assert_no_hunting(res.df)
