@@ -671,8 +671,13 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         else:
             dt = min(P[P_DT_MAX], math.sqrt(2.0 * P[P_DS_MAX] / max(interp1(0.0, acc_v, acc_max),
                                                                     0.1)))
-        if shift_left > 0.0 and dt > shift_left:
-            dt = shift_left      # a traction interruption ends exactly on time (VECTO too)
+        if shift_left > 0.0:
+            # a traction interruption ends exactly on time (VECTO too); what is left of it is
+            # taken in one step, or in two equal ones, so no step is a sliver
+            if dt >= shift_left:
+                dt = shift_left
+            elif shift_left < 2.0 * dt:
+                dt = 0.5 * shift_left
         if t + dt > P[P_T_END_MAX]:
             break
         # ---------------------------------------------------------------- driver

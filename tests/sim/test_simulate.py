@@ -185,6 +185,24 @@ def test_launch_on_3pct_slows_down_and_says_so():
     _assert_no_hunting(df)
 
 
+def test_traction_interruptions_last_exactly_their_time_in_even_steps():
+    # the step is cut so an interruption ends on time (VECTO notes 4.6, 7.); its last part is
+    # taken in one or two equal steps, so no sliver step turns the engine's speed change into
+    # a spike of flywheel power
+    truck = preset("generic_40t")
+    df = simulate(truck, flat(3000.0), "none", Driver(cruise_speed_mps=80 / 3.6)).df
+    mode = df["driver_mode"].to_numpy()
+    dt = df["dt_s"].to_numpy()
+    edges = np.flatnonzero(np.diff(np.r_[0, (mode == 4).astype(int), 0]))
+    blocks = list(zip(edges[::2], edges[1::2]))
+    assert len(blocks) >= 8
+    for a, b in blocks:
+        assert dt[a:b].sum() == pytest.approx(truck.driveline.shift_interruption_s, abs=1e-9)
+        assert dt[a:b].min() >= 0.25 * dt[a:b].max()
+    p_fly = df["engine_inertia_power_w"].to_numpy()
+    assert np.abs(p_fly).max() < 150e3
+
+
 def test_axle_loads_static_sum_and_rearward_transfer_on_climb():
     truck = preset("generic_40t")
     res_flat = simulate(truck, flat(2000.0), "none", Driver(cruise_speed_mps=60 / 3.6))
