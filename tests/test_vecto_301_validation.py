@@ -50,6 +50,9 @@ def test_job_variant_changes_only_the_named_fields(vecto_dir, tmp_path):
 @pytest.mark.parametrize("change, text", [
     ({"Retarderr": {"Type": "Secondary"}}, "no field Retarderr to change"),
     ({"AxleConfig": {"Axles": [{"RRCISO": 0.005}]}}, "AxleConfig.Axles has 2 entries"),
+    ({"AxleConfig": {"Axles": []}}, "AxleConfig.Axles is a list"),
+    ({"Retarder": "Secondary"}, "Retarder is an object"),
+    ({"CurbWeight": "heavy"}, "CurbWeight = 'heavy' must be a number"),
 ])
 def test_job_variant_bad_change_names_the_field(vecto_dir, tmp_path, change, text):
     src = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
@@ -57,6 +60,12 @@ def test_job_variant_bad_change_names_the_field(vecto_dir, tmp_path, change, tex
         write_job_variant(src, tmp_path, vehicle=change)
     assert "40t_Long_Haul_Truck.vveh" in str(ei.value)
     assert not any(tmp_path.iterdir())          # nothing half-written
+
+
+def test_job_variant_refuses_to_overwrite_the_job(vecto_dir):
+    src = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    with pytest.raises(HatsimInputError, match="another folder"):
+        write_job_variant(src, src.parent, vehicle={"CurbWeight": 7000.0})
 
 
 @pytest.mark.parametrize("loading", list(V301_FC_MAP))

@@ -403,9 +403,11 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
 
     Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
     (engine below idle or above the upper limit). ``dv_shift`` (<= 0) is what the drive
-    wheels' speed ``v_t2`` loses by the end of the traction interruption: the resistances'
-    deceleration times the interruption, and the wheels' slip, gone while the clutch is open
-    (the clutch closes at the vehicle's speed). An upshift must land the new gear, at that
+    wheels' speed ``v_t2`` (taken at the step's predicted mid-speed) loses by the end of the
+    traction interruption: the resistances' deceleration times the interruption, and the
+    difference to the vehicle's speed now (the wheels' slip, gone while the clutch is open,
+    and the half step's commanded speed change), as the clutch closes at the vehicle's
+    speed. An upshift must land the new gear, at that
     lower speed, outside the zone
     where the downshift rule would take it back (:func:`lands_in_gear`), as an AMT controller
     predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
@@ -727,8 +729,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             err = v_ref - v
             a_cmd = P[P_KP] * err + P[P_KI] * integ
             if v < 0.5 and v_ref > 0.5:
-                a_cmd = a_hi
-            if a_cmd > a_hi:
+                a_cmd = a_hi         # drive-off: full acceleration, integrator frozen
+            elif a_cmd > a_hi:
                 a_cmd = a_hi
             elif a_cmd < a_lo:
                 a_cmd = a_lo
@@ -880,7 +882,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                     # (VECTO 3.0.1: the underloaded drive action becomes a brake action to
                     # the target) and coasts back otherwise
                     back_brake = (P[P_OVS_BRAKE] > 0 and not overspeed_ok
-                                  and v > vt + 1e-3)
+                                  and v > vt + 1e-3 and mode != MODE_COAST)
                     if mode == MODE_BRAKE or a_coast > a_cmd and (
                             (a_coast > 0.0 and v + a_coast * dt > v_upper + 1e-3)
                             or want_brake or back_brake):

@@ -77,7 +77,10 @@ class Driver(Model):
     """Above the target where no overspeed is allowed (not downhill, or a low target), and
     when returning to the target needs less than the engine's drag: 'coast' back along the
     drag curve, or 'brake' back to the target at up to the deceleration limit (VECTO 3.0.1,
-    whose underloaded drive action then becomes a brake action to the target)."""
+    whose underloaded drive action then becomes a brake action to the target). Whether
+    overspeed is allowed is decided on the step's own grade, as in VECTO: with 'brake' the
+    truck brakes its overspeed away at the bottom of a dip, before the climb (not while it
+    coasts ahead of a lower target)."""
     stop_clutch_speed_mps: bounded(0, 10) = 10 / 3.6
     """Below this speed while braking, the clutch opens once the engine would stall."""
 

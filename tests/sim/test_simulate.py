@@ -185,6 +185,16 @@ def test_launch_on_3pct_slows_down_and_says_so():
     _assert_no_hunting(df)
 
 
+def test_cruise_does_not_overshoot_the_target_after_drive_off():
+    # the drive-off step commands the full acceleration; the PI integrator must not count
+    # that step's speed error (it wound up, and the truck ran to 81.9 km/h on an 80 target)
+    df = simulate(preset("generic_40t"), flat(4000.0), "none",
+                  Driver(cruise_speed_mps=80 / 3.6, ki_per_s2=0.05)).df
+    v = df["speed_mps"].to_numpy() * 3.6
+    assert v.max() < 80.1
+    assert v[df["distance_m"].to_numpy() > 2500].min() > 79.9
+
+
 def test_traction_interruptions_last_exactly_their_time_in_even_steps():
     # the step is cut so an interruption ends on time (VECTO notes 4.6, 7.); its last part is
     # taken in one or two equal steps, so no sliver step turns the engine's speed change into
@@ -259,6 +269,39 @@ def test_axle_loads_include_the_trailer_tyre_force():
     n3_0 = df0["n3_n"][(df0["distance_m"] > 1500) & (np.abs(df0["accel_mps2"]) < 2e-4)].mean()
     assert row["n3_n"] - n3_0 == pytest.approx(h5 * 3e3 / lt, rel=0.02)
     assert row["n1_n"] + row["n2_n"] + row["n3_n"] == pytest.approx(truck.mass_kg * G, rel=1e-9)
+
+
+def test_axle_loads_take_the_trailer_share_of_the_service_brake():
+    # braking for a stop, the trailer tyres carry their load's share of the brake force
+    # (load-proportional EBS), which acts through the kingpin height like a negative push
+    from hatsim.physics.axles import axle_loads_for_truck
+    from hatsim.physics.loads import rolling_coefficient
+
+    truck = preset("generic_40t")
+    s = np.array([0.0, 1500.0, 1501.0, 2500.0])
+    route = Route(s, np.zeros(4), np.zeros(4), speed_limit_mps=np.array([60, 60, 0, 0]) / 3.6,
+                  stop_s=np.array([0.0, 0.0, 10.0, 0.0]))
+    df = simulate(truck, route, "none", Driver(cruise_speed_mps=60 / 3.6)).df
+    brake = (df["brake_power_w"] > 50e3) & (df["speed_mps"] > 5)
+    assert brake.sum() > 20
+    tt = truck.tyres_trailer
+    checked = 0
+    for i in np.flatnonzero(brake.to_numpy())[5:15]:
+        prev, row = df.iloc[i - 1], df.iloc[i]
+        if prev["brake_power_w"] <= 0:
+            continue
+        v_bar_p = 0.5 * (df.iloc[i - 2]["speed_mps"] + prev["speed_mps"])
+        f_brake = prev["brake_power_w"] / v_bar_p
+        n_tot = prev["n1_n"] + prev["n2_n"] + prev["n3_n"]
+        x3 = (-rolling_coefficient(prev["speed_mps"], tt.rr_a, tt.rr_b) * prev["n3_n"]
+              - f_brake * prev["n3_n"] / n_tot)
+        v_bar = 0.5 * (prev["speed_mps"] + row["speed_mps"])
+        expect = axle_loads_for_truck(truck, 0.0, prev["accel_mps2"],
+                                      row["aero_power_w"] / v_bar, 0.5, x3)
+        assert row["n3_n"] == pytest.approx(expect.n3_n, rel=2e-4)
+        assert row["n1_n"] == pytest.approx(expect.n1_n, rel=2e-4)
+        checked += 1
+    assert checked >= 5
 
 
 def test_traction_limit_on_ice():

@@ -29,6 +29,7 @@ import json
 import math
 import re
 import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -624,13 +625,24 @@ def _merge(base: Any, update: Any, where: str, path: Path) -> Any:
                                        field=f"{where}.{k}".lstrip("."))
             out[k] = _merge(base[k], val, f"{where}.{k}".lstrip("."), path)
         return out
-    if isinstance(update, list) and isinstance(base, list) and update and \
-            all(isinstance(u, dict) for u in update):
+    if isinstance(base, dict):
+        raise HatsimInputError(f"{where} is an object; give the fields to change as one",
+                               source=str(path), field=where)
+    if isinstance(base, list):
+        if not isinstance(update, list) or not update or \
+                not all(isinstance(u, dict) for u in update):
+            raise HatsimInputError(f"{where} is a list; give one object of changes per entry",
+                                   source=str(path), field=where)
         if len(update) != len(base):
             raise HatsimInputError(f"{where} has {len(base)} entries, the change gives "
                                    f"{len(update)}", source=str(path), field=where)
         return [_merge(b, u, f"{where}[{i}]", path) for i, (b, u) in
                 enumerate(zip(base, update))]
+    if isinstance(update, (dict, list)) or (isinstance(base, (int, float)) and
+                                             not isinstance(update, (int, float))):
+        raise HatsimInputError(f"{where} = {update!r} must be a "
+                               f"{'number' if isinstance(base, (int, float)) else 'value'} like "
+                               f"{base!r}", source=str(path), field=where)
     return update
 
 
@@ -651,14 +663,26 @@ def write_job_variant(job_path: str | Path, dest_dir: str | Path, *,
     if job.vehicle_file.parent.resolve() != src.resolve():
         raise HatsimInputError(f"the vehicle file {job.vehicle_file} is not in the job's folder",
                                source=str(job_path), field="VehicleFile")
+    if dest.exists() and dest.resolve() == src.resolve():
+        raise HatsimInputError("the variant must go to another folder than the job's",
+                               source=str(dest))
     vpath = job.vehicle_file
     text = None
     if vehicle:
-        # the change is checked in full before anything is written
+        # the change is checked in full, and the changed file read back as a vehicle file,
+        # before anything is written
         _read_json(vpath, "vehicle")               # the header and version
         doc = json.loads(decl.read_text(vpath))
         doc["Body"] = _merge(doc["Body"], vehicle, "", vpath)
         text = json.dumps(doc, indent=2)
+        with tempfile.TemporaryDirectory() as tmp:
+            probe = Path(tmp) / vpath.name
+            probe.write_text(text, encoding="utf-8")
+            try:
+                read_vveh(probe)
+            except HatsimInputError as exc:
+                raise HatsimInputError(f"the changed vehicle file is not valid: {exc}",
+                                       source=str(vpath)) from None
     dest.mkdir(parents=True, exist_ok=True)
     for f in src.iterdir():
         if f.is_file() and not (text is not None and f.name == vpath.name):
