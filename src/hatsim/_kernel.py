@@ -398,7 +398,8 @@ def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg,
 
 @njit(cache=True)
 def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, fl_w, fl_t,
-                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal, dv_shift):
+                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal, dv_shift,
+                f2_land):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
@@ -411,7 +412,8 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
     lower speed, outside the zone
     where the downshift rule would take it back (:func:`lands_in_gear`), as an AMT controller
     predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
-    neutral and shifts down again.
+    neutral and shifts down again. ``f2_land`` [N] is the drive-axle force the driver will
+    ask for on landing (to regain the speed lost in neutral); the landing is judged with it.
     """
     ng = ratios.size
     r2 = P[P_R2]
@@ -456,7 +458,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
             t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
                                           atab, t_ret_out, t_ret_in)
         if above_line(w, t, w_up_t, w_up_T) and (
-                dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_req, ratios,
+                dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_land, ratios,
                                                  w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg,
                                                  atg, atab, t_ret_out, t_ret_in)):
             g += 1
@@ -474,7 +476,7 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
             t_e = t + P[P_P_AUX] / max(w, 1.0)
             t_full = curve_torque(w, fl_w, fl_t)
             if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full \
-                    and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_req,
+                    and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_land,
                                                           ratios, w_dn_t, w_dn_T, fl_w, fl_t,
                                                           wg, tg, tab, awg, atg, atab,
                                                           t_ret_out, t_ret_in)):
@@ -789,10 +791,17 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         if allow:
             t_next_check = t + P[P_T_SHIFT_CHECK]
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
+            # an upshift is judged where it lands: at the speed left after the interruption,
+            # with the force the driver will then ask for to regain it
+            dv_roll = min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT]
+            f2_land = f2_req
+            if mode == MODE_DRIVE and not latched:
+                a_land = min(max(P[P_KP] * (v_ref - (v + dv_roll)) + P[P_KI] * integ, a_lo),
+                             a_hi)
+                f2_land = max(f2_req, m_in * a_land + f_res - f3)
             g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
                                 fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in,
-                                allow, min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT]
-                                + min(v - v_t2, 0.0))
+                                allow, dv_roll + min(v - v_t2, 0.0), f2_land)
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]

@@ -494,6 +494,19 @@ def test_loss_tables_cached_per_driveline_and_read_only():
     assert r3.kpis["axle_loss_kwh"] > 1.5 * r1.kpis["axle_loss_kwh"]
 
 
+@pytest.mark.parametrize("grade, kmh", [(0.0, 60), (0.01, 60), (0.02, 80), (0.03, 50)])
+def test_no_hunting_between_the_top_gears_at_a_steady_speed(grade, kmh):
+    # an early upshift is judged with the force the driver asks for on landing, to regain
+    # the speed lost in neutral: at 60 km/h on 1 % the truck went 11-12-11-12 every 3 s
+    # (56 shifts in 3 km) because that demand then put gear 12 in its downshift zone
+    res = simulate(preset("generic_40t"), Route.from_grade(np.linspace(0, 3000, 3),
+                                                          np.full(3, grade)),
+                   "none", Driver(cruise_speed_mps=kmh / 3.6))
+    assert res.kpis["completed"]
+    assert res.kpis["gear_shifts"] <= 12
+    _assert_no_hunting(res.df)
+
+
 @pytest.mark.parametrize("grade, pt1", [(0.12, False), (0.08, True), (0.12, True)])
 def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
     # a shift's 1 s interruption costs ~1.2 m/s on 12 %: an upshift that would land in the
