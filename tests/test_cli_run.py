@@ -40,6 +40,12 @@ def test_run_writes_timeseries_and_kpis(tmp_path, capsys):
     ("[route]\nkind = 'paper'\ngrade_limit = 0.5\n", "grade_limit = 0.5"),
     ("[options]\ndt_max_s = 0\n", "options.dt_max_s = 0"),
     ("[strategy]\nname = 'magic'\n", "unknown strategy 'magic'"),
+    ("[strategy]\nname = 'paper'\nassist = true\n",
+     "strategy.assist: strategy 'paper' has no parameter 'assist'"),
+    ("[strategy]\nname = 'paper'\nmin_speed_fraction = 2\n", "min_speed_fraction = 2"),
+    ("[strategy]\nname = 'paper'\nassist_acceleration = 'yes'\n",
+     "assist_acceleration = 'yes' must be true or false"),
+    ("strategy = 5\n", "strategy = 5 must be a table or a name"),
     ("[bogus]\n", "bogus: unknown section"),
     ("not toml [[[", "not valid TOML"),
 ])

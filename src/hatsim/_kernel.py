@@ -347,21 +347,29 @@ def em_limits(P, v_t3):
 
 
 @_inl
-def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_min, mode):
+def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_res, f_flat, f_em_max,
+                   f_em_min, mode):
     """The strategy hook: trailer wheel force the e-axle should give this step [N].
 
     Parameters
     ----------
     kind : int
-        STRAT_NONE (0: no e-axle force), STRAT_PAPER (1: the engine holds the flat-road power
-        sp[0] [W at the wheels] at the reference speed, the motor gives the rest of the demand,
-        Eqs. 16-20; below the speed sp[1] the engine alone drives), STRAT_PLAN (2: a force
-        planned over distance, e.g. by dynamic programming
-        over the road ahead, interpolated from (plan_s, plan_f)).
+        STRAT_NONE (0: no e-axle force), STRAT_PAPER (1: Eqs. 16-20, P_em = P_r - P_c: the
+        engine holds the flat-road load and the motor gives the road load beyond it, i.e.
+        the grade's part, f_res - f_flat; at the cruise speed that is P_r - P_c exactly. With
+        sp[2] = 0 the driver's accelerations are the engine's, with sp[2] = 1 the motor's
+        (f_req - f_flat). Below the speed sp[1] the engine alone drives), STRAT_PLAN (2: a
+        force planned over distance, e.g. by dynamic programming over the road ahead,
+        interpolated from (plan_s, plan_f)).
     sp : array
         Strategy parameters.
     f_req : float
         Total tractive force the driver asks for at the wheels [N].
+    f_res : float
+        The driving resistances at the wheels (air, rolling, grade) [N]; f_req less the
+        inertia force.
+    f_flat : float
+        What the resistances would be at this speed on the flat (air, rolling) [N].
     f_em_max, f_em_min : float
         The e-axle's current force limits (driving >= 0, braking <= 0) [N].
     mode : int
@@ -370,7 +378,7 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_em_max, f_em_
     f = 0.0
     if kind == STRAT_PAPER:
         if v >= sp[1] and mode == MODE_DRIVE:
-            f = f_req - sp[0] / v
+            f = (f_req if sp[2] > 0 else f_res) - f_flat
     elif kind == STRAT_PLAN:
         f = interp1(s, plan_s, plan_f)
     if f > f_em_max:
@@ -775,8 +783,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         trac = 0
         f3_hi = min(f3_max, f3_lim_trac)
         f3_lo = -min(f3_brk, f3_lim_trac)
-        f3 = strategy_force(kind, sp, plan_s, plan_f, s, v_mid, v_ref, f_req, f3_hi, f3_lo,
-                            mode)
+        f3 = strategy_force(kind, sp, plan_s, plan_f, s, v_mid, v_ref, f_req, f_res,
+                            f_aero + f_roll / math.cos(th), f3_hi, f3_lo, mode)
 
         # ---------------------------------------------------------------- tractor
         v_t2 = wheel_tangential_speed(v_mid, e2)

@@ -30,6 +30,7 @@ no tyre slip.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Annotated, Literal
@@ -46,7 +47,7 @@ from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
                                    co2_kg_from_fuel_kg, engine_curves,
                                    engine_fuel_rate_g_per_s, fuel_kg_to_litres)
 from hatsim.physics.gearshift import engine_characteristics
-from hatsim.quasistatic import cd_area, cd_area_curve, mean_rolling_constants
+from hatsim.quasistatic import cd_area_curve
 from hatsim.road import Route
 from hatsim.vehicle import (J_PER_KWH, RPM_TO_RADPS, Driveline, Model, NonNegative, Positive,
                             Truck, bounded, generic_engine)
@@ -144,29 +145,39 @@ class NoAssist(Strategy):
 
 
 class PaperStrategy(Strategy):
-    """The paper's strategy (Eqs. 16-20): the engine holds the flat-road power P_c at the
-    cruise speed (Eq. 14) and the trailer motor supplies the difference to what the driver
-    asks for, on hills (traction) and downhills (braking assist). The paper defines it at
-    constant speed only; below ``min_speed_fraction`` of the cruise speed (launches, stops)
-    the e-axle gives nothing and the engine drives alone."""
+    """The paper's strategy (Eqs. 16-20): P_em = P_r - P_c. The engine holds the flat-road
+    power P_c (Eq. 14) and the trailer motor supplies the road load P_r (air, rolling,
+    grade) beyond it: traction on hills, braking assist on downhills.
+
+    The paper defines it at constant speed only. hatsim reads it as: the engine holds the
+    flat-road load at the current speed and the motor gives the rest of the road load (the
+    grade's part). At the cruise speed this is P_r - P_c exactly. Away from it:
+
+    - ``assist_acceleration`` False (default): the driver's accelerations are the engine's.
+    - True: the motor also takes the accelerations. A launch from half the cruise speed then
+      asks the motor for m a v, about 400 kW for 40 t at 0.5 m/s^2 and 70 km/h.
+    - Below ``min_speed_fraction`` of the cruise speed (launches, stops), the e-axle gives
+      nothing and the engine drives alone."""
 
     name = "paper"
 
-    def __init__(self, min_speed_fraction: float = 0.5):
-        if not 0 < min_speed_fraction <= 1:
+    def __init__(self, min_speed_fraction: float = 0.5, assist_acceleration: bool = False):
+        if not isinstance(min_speed_fraction, (int, float)) or isinstance(
+                min_speed_fraction, bool) or not 0 < min_speed_fraction <= 1:
             raise HatsimInputError(f"min_speed_fraction = {min_speed_fraction!r} is outside "
                                    "the allowed range (0, 1]", field="min_speed_fraction")
+        if not isinstance(assist_acceleration, bool):
+            raise HatsimInputError(f"assist_acceleration = {assist_acceleration!r} must be "
+                                   "true or false", field="assist_acceleration")
         self.min_speed_fraction = min_speed_fraction
+        self.assist_acceleration = assist_acceleration
 
     def prepare(self, truck, route, driver, options):
-        from hatsim.physics.powerbalance import flat_road_power
-
+        # sp[0] is unused: the flat-road load is evaluated by the kernel at each step's speed
         v = driver.cruise_speed_mps
-        a, b = mean_rolling_constants(truck)
-        p_c = float(flat_road_power(v, truck.mass_kg, float(cd_area(truck, v)),
-                                    truck.aero.air_density_kg_m3, a, b, 0.0,
-                                    truck.gravity_mps2))
-        return StrategyPlan(K.STRAT_PAPER, np.array([p_c, self.min_speed_fraction * v, 0, 0]))
+        return StrategyPlan(K.STRAT_PAPER, np.array([0.0, self.min_speed_fraction * v,
+                                                     1.0 if self.assist_acceleration else 0.0,
+                                                     0.0]))
 
 
 class PlannedForce(Strategy):
@@ -189,11 +200,18 @@ class PlannedForce(Strategy):
 STRATEGIES = {"none": NoAssist, "paper": PaperStrategy}
 
 
-def strategy_by_name(name: str) -> Strategy:
+def strategy_by_name(name: str, **params) -> Strategy:
+    """The strategy called ``name``, built with ``params`` (its constructor's arguments)."""
     if name not in STRATEGIES:
         raise HatsimInputError(f"unknown strategy {name!r}; allowed: "
                                f"{', '.join(sorted(STRATEGIES))}", field="strategy")
-    return STRATEGIES[name]()
+    cls = STRATEGIES[name]
+    allowed = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        raise HatsimInputError(f"strategy {name!r} has no parameter {unknown[0]!r} (allowed: "
+                               f"{', '.join(allowed) or 'none'})", field=unknown[0])
+    return cls(**params)
 
 
 # -------------------------------------------------------------------------------------------

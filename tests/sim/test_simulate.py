@@ -92,6 +92,29 @@ def test_energy_balance_closes_paper_profile(paper_run):
     assert abs(res.kpis["energy_balance_residual"]) < 1e-9
 
 
+def test_paper_strategy_sizes_the_motor_by_the_road_not_by_the_launch(paper_run):
+    # P_em = P_r - P_c with P_r the road load: the engine takes the driver's accelerations
+    # (from half the cruise speed on), so the motor's peak is the hill's, as quasi-static;
+    # assist_acceleration=True gives the motor the accelerations too (~m a v, ~400 kW)
+    from hatsim.simulate import PaperStrategy
+
+    truck, route, res, qs = paper_run
+    df = res.df
+    assert df["em_power_w"].max() / 1e3 == pytest.approx(qs.kpis["peak_em_power_kw"], rel=0.01)
+    accel = (df["accel_mps2"] > 0.3) & (df["speed_mps"] > 0.5 * 80 / 3.6) & (df["grade"] == 0)
+    assert accel.sum() > 20
+    # on the flat the motor gives P_r - P_c = 0 while the engine accelerates the truck
+    assert np.abs(df["em_power_w"][accel]).max() < 2e3
+    both = simulate(truck, route, PaperStrategy(assist_acceleration=True),
+                    Driver(cruise_speed_mps=80 / 3.6), SimOptions(**PAPER_SWITCHES)).df
+    acc2 = (both["accel_mps2"] > 0.3) & (both["speed_mps"] > 0.5 * 80 / 3.6) & \
+        (both["grade"] == 0)
+    f3 = both["trailer_force_n"][acc2].to_numpy()
+    ma = truck.mass_kg * both["accel_mps2"][acc2].to_numpy()
+    assert np.median(f3 / ma) > 0.9                   # the motor takes the acceleration
+    assert both["em_power_w"].max() > 1.3 * df["em_power_w"].max()
+
+
 def test_energy_balance_closes_with_all_losses_and_stops():
     truck = preset("generic_40t")
     s = np.linspace(0, 6000, 61)

@@ -16,6 +16,8 @@ Example::
 
     [strategy]
     name = "paper"                   # "none" | "paper"
+    assist_acceleration = false      # paper: the motor also takes the accelerations
+    min_speed_fraction = 0.5         # paper: no e-axle below this share of the cruise speed
 
     [options]
     dt_max_s = 0.5
@@ -124,10 +126,14 @@ def load_scenario(path: str | Path) -> Scenario:
     sspec = data.get("strategy", {"name": "none"})
     if isinstance(sspec, str):
         sspec = {"name": sspec}
+    if not isinstance(sspec, dict):
+        raise HatsimInputError(f"strategy = {sspec!r} must be a table or a name", source=src)
+    sparams = {k: val for k, val in sspec.items() if k != "name"}
     sname = sspec.get("name", "none")
     try:
-        strategy = strategy_by_name(sname)
+        strategy = strategy_by_name(sname, **sparams)
     except HatsimInputError as exc:
-        raise HatsimInputError(f"strategy.name: {exc}", source=src) from None
+        where = "strategy.name" if exc.field == "strategy" else f"strategy.{exc.field}"
+        raise HatsimInputError(f"{where}: {exc}", source=src) from None
     return Scenario(name=data.get("name", path.stem), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src)
