@@ -390,48 +390,97 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_res, f_flat, 
 
 @_inl
 def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab,
-                  awg, atg, atab, t_ret_out, t_ret_in):
+                  awg, atg, atab, t_ret_out, t_ret_in, e_land, t_wait, m_in, pt1_w, pt1_tau):
     """True when gear g, at the speed the truck will have at the end of the shift's traction
-    interruption, runs above idle and outside its downshift zone while giving the demanded
-    drive-axle force ``f_dem`` (capped at the full load), i.e. where the downshift rule
-    would not at once take the shift back."""
+    interruption, runs above idle and stays outside its downshift zone, i.e. where the
+    downshift rule would not take the shift back.
+
+    The gear is judged at the force the driver will ask for when that rule can first act,
+    ``t_wait`` [s] after the landing: the demanded drive-axle force ``f_dem`` plus what the
+    driver's P control (gain P_KP) still asks for to regain the ``e_land`` [m/s] lost in
+    neutral, the truck gaining speed meanwhile with what gear g has beyond ``f_dem`` at its
+    full load (``m_in`` [kg], the inertial mass). With the dynamic (PT1) full load
+    (P[P_PT1_ON]; time constant from ``pt1_w``, ``pt1_tau``) the engine rebuilds its power
+    after the shift from the idle full load: that costs the truck (F - F_idle) tau / m of
+    speed (F what is asked for), added to what is to regain; a gear that cannot even hold
+    its speed is judged at its full load at the speed left after the rebuild. The torque is
+    capped at the full load."""
     w = v_t2_end / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
     if w < P[P_W_IDLE]:
         return False
+    t_full = curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w
     t, _ = tractor_engine_side(P, f_dem, v_t2_end, g, ratios, wg, tg, tab, awg, atg, atab,
                                t_ret_out, t_ret_in)
-    t = min(t, curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w)
+    if e_land <= 0.0 and P[P_PT1_ON] <= 0:
+        return not below_line(w, min(t, t_full), w_dn_t, w_dn_T)
+    t_1, _ = tractor_engine_side(P, f_dem + 1000.0, v_t2_end, g, ratios, wg, tg, tab, awg,
+                                 atg, atab, t_ret_out, t_ret_in)
+    dt_df = max((t_1 - t) / 1000.0, 1e-9)              # gearbox input torque per wheel force
+    dv_pt1 = 0.0
+    if P[P_PT1_ON] > 0:
+        # speed the PT1 rebuild of the engine's power costs: (F - F_idle) tau / m, F the
+        # force asked for after the landing (the full load when there is speed to regain)
+        t_idle_fl = curve_torque(P[P_W_IDLE], fl_w, fl_t) * P[P_W_IDLE] / w
+        t_ask = t_full if e_land > 0.0 else min(t, t_full)
+        dv_pt1 = (max(t_ask - t_idle_fl, 0.0) / dt_df / m_in
+                  * interp1(w, pt1_w, pt1_tau))
+    if t >= t_full:
+        # no surplus: the gear runs at its full load, at the speed left after the rebuild
+        v_end = v_t2_end - dv_pt1
+        w = v_end / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
+        if w < P[P_W_IDLE]:
+            return False
+        t = curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w
+    elif e_land + dv_pt1 > 0.0:
+        e = e_land + dv_pt1                            # speed to regain [m/s]
+        a_sur = (t_full - t) / dt_df / m_in            # what the gear can add [m/s^2]
+        kp = P[P_KP]
+        # speed still to regain after t_wait: at a_sur while the P command exceeds it, then
+        # exponentially with the gain kp
+        if kp <= 0.0:
+            a_t = 0.0                                  # no P control: nothing is asked for
+        else:
+            t_sat = (e - a_sur / kp) / a_sur if kp * e > a_sur else 0.0
+            if t_wait <= t_sat:
+                e = e - a_sur * t_wait
+            else:
+                e = min(e, a_sur / kp) * math.exp(-kp * (t_wait - t_sat))
+            a_t = min(kp * e, a_sur)
+        t = min(t + m_in * a_t * dt_df, t_full)
     return not below_line(w, t, w_dn_t, w_dn_T)
 
 
 @njit(cache=True)
-def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, fl_w, fl_t,
-                wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal, dv_shift,
-                f2_land):
+def choose_gear(P, ratios, f2_req, v_t2, v_t2_stall, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
+                fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal,
+                dv_shift, e_land, t_wait, m_in, pt1_w, pt1_tau):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
-    Returns the gear to be in (0-based). ``allow_normal`` False allows only emergency shifts
+    Returns the gear to be in (0-based). ``v_t2`` is the drive wheels' speed the rules see
+    (the speed now); ``v_t2_stall`` the one the stall (below idle) check sees (the step's
+    predicted mid-speed, so a truck pulling away is not shifted down before it moves).
+    ``allow_normal`` False allows only emergency shifts
     (engine below idle or above the upper limit). ``dv_shift`` (<= 0) is what the drive
-    wheels' speed ``v_t2`` (taken at the step's predicted mid-speed) loses by the end of the
-    traction interruption: the resistances' deceleration times the interruption, and the
-    difference to the vehicle's speed now (the wheels' slip, gone while the clutch is open,
-    and the half step's commanded speed change), as the clutch closes at the vehicle's
-    speed. An upshift must land the new gear, at that
-    lower speed, outside the zone
-    where the downshift rule would take it back (:func:`lands_in_gear`), as an AMT controller
-    predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
-    neutral and shifts down again. ``f2_land`` [N] is the drive-axle force the driver will
-    ask for on landing (to regain the speed lost in neutral); the landing is judged with it.
+    wheels' speed ``v_t2`` loses by the end of the traction interruption: the resistances'
+    deceleration times the interruption, and the wheels' slip, gone while the clutch is
+    open (the clutch closes at the vehicle's speed). An upshift must land the new gear, at
+    that lower speed, outside the zone where the downshift rule would take it back
+    (:func:`lands_in_gear`), as an AMT controller predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
+    neutral and shifts down again. ``e_land`` [m/s], ``t_wait`` [s] and ``m_in`` [kg]: the
+    speed the driver will want back after the landing, the time until the downshift rule
+    can first act, and the inertial mass; ``pt1_w``, ``pt1_tau``: the PT1 time constants
+    (see :func:`lands_in_gear`).
     """
     ng = ratios.size
     r2 = P[P_R2]
     ia = P[P_AXLE_RATIO]
     w_wheel_ax = v_t2 / r2 * ia
     w_in = w_wheel_ax * ratios[gear]
-    # emergency
-    if w_in < P[P_W_IDLE] and gear > 0:
+    # emergency: below idle (at the speed ``v_t2_stall``), or above the upper limit
+    w_stall_ax = v_t2_stall / r2 * ia
+    if w_stall_ax * ratios[gear] < P[P_W_IDLE] and gear > 0:
         g = gear - 1
-        while g > 0 and w_wheel_ax * ratios[g] < P[P_W_IDLE]:
+        while g > 0 and w_stall_ax * ratios[g] < P[P_W_IDLE]:
             g -= 1
         return g
     if w_in >= P[P_W_UP_EMERG] and gear < ng - 1:
@@ -466,9 +515,10 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
             t, _ = tractor_engine_side(P, f2_req, v_t2, g, ratios, wg, tg, tab, awg, atg,
                                           atab, t_ret_out, t_ret_in)
         if above_line(w, t, w_up_t, w_up_T) and (
-                dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_land, ratios,
+                dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_req, ratios,
                                                  w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg,
-                                                 atg, atab, t_ret_out, t_ret_in)):
+                                                 atg, atab, t_ret_out, t_ret_in, e_land,
+                                                 t_wait, m_in, pt1_w, pt1_tau)):
             g += 1
         else:
             break
@@ -484,10 +534,11 @@ def choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T, f
             t_e = t + P[P_P_AUX] / max(w, 1.0)
             t_full = curve_torque(w, fl_w, fl_t)
             if (not below_line(w, t, w_dn_t, w_dn_T)) and t_e <= (1.0 - P[P_RESERVE]) * t_full \
-                    and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_land,
+                    and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_req,
                                                           ratios, w_dn_t, w_dn_T, fl_w, fl_t,
                                                           wg, tg, tab, awg, atg, atab,
-                                                          t_ret_out, t_ret_in)):
+                                                          t_ret_out, t_ret_in, e_land, t_wait,
+                                                          m_in, pt1_w, pt1_tau)):
                 return gn
     return g
 
@@ -800,16 +851,22 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             t_next_check = t + P[P_T_SHIFT_CHECK]
         if (not in_shift) and v > 1.0 and (clutch == 2 or (clutch == 1 and a_cmd <= 0.0)):
             # an upshift is judged where it lands: at the speed left after the interruption,
-            # with the force the driver will then ask for to regain it
+            # and (driving) with what the driver asks for to regain it by the time the
+            # downshift rule can first act (the minimum time between shift starts)
             dv_roll = min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT]
-            f2_land = f2_req
-            if mode == MODE_DRIVE and not latched:
-                a_land = min(max(P[P_KP] * (v_ref - (v + dv_roll)) + P[P_KI] * integ, a_lo),
-                             a_hi)
-                f2_land = max(f2_req, m_in * a_land + f_res - f3)
-            g_new = choose_gear(P, ratios, f2_req, v_t2, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
-                                fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in,
-                                allow, dv_roll + min(v - v_t2, 0.0), f2_land)
+            e_land = -dv_roll if (mode == MODE_DRIVE and not latched) else 0.0
+            # the controller sees the drive wheels' mid-step speed at the acceleration the
+            # truck has (the last step's, between 0 and the command), not at the commanded
+            # one, which may be more than the engine gives at its full load; the stall check
+            # keeps the commanded mid-speed
+            a_est = min(max(a_prev, 0.0), a_cmd) if a_cmd > 0.0 else a_cmd
+            v_t2_now = wheel_tangential_speed(max(v + 0.5 * a_est * dt, 0.0), e2)
+            g_new = choose_gear(P, ratios, f2_req, v_t2_now, v_t2, gear, w_up_t, w_up_T,
+                                w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg, atg, atab,
+                                t_ret_out, t_ret_in, allow, dv_roll + min(v - v_t2_now, 0.0),
+                                e_land,
+                                max(P[P_T_MIN_SHIFT] - P[P_T_INTERRUPT], 0.0), m_in, pt1_w,
+                                pt1_tau)
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]

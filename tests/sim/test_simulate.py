@@ -517,17 +517,22 @@ def test_loss_tables_cached_per_driveline_and_read_only():
     assert r3.kpis["axle_loss_kwh"] > 1.5 * r1.kpis["axle_loss_kwh"]
 
 
-@pytest.mark.parametrize("grade, kmh", [(0.0, 60), (0.01, 60), (0.02, 80), (0.03, 50)])
-def test_no_hunting_between_the_top_gears_at_a_steady_speed(grade, kmh):
-    # an early upshift is judged with the force the driver asks for on landing, to regain
-    # the speed lost in neutral: at 60 km/h on 1 % the truck went 11-12-11-12 every 3 s
-    # (56 shifts in 3 km) because that demand then put gear 12 in its downshift zone
+@pytest.mark.parametrize("grade, kmh, top", [(0.0, 50, 12), (0.0, 60, 12), (0.0, 70, 12),
+                                             (0.01, 60, 11), (0.01, 70, 12), (0.02, 80, 11),
+                                             (0.03, 50, 10)])
+def test_no_hunting_between_the_top_gears_at_a_steady_speed(grade, kmh, top):
+    # an early upshift is judged with what the driver asks for, when the downshift rule can
+    # first act, to regain the speed lost in neutral: at 60 km/h on 1 % the truck went
+    # 11-12-11-12 every 3 s (56 shifts in 3 km) because gear 12 then needed more than its
+    # downshift line allows; where gear 12 can regain the speed it is kept (on the flat at
+    # 50-70 km/h and on 1 % at 70 km/h, ~5 % less fuel than in 11)
     res = simulate(preset("generic_40t"), Route.from_grade(np.linspace(0, 3000, 3),
                                                           np.full(3, grade)),
                    "none", Driver(cruise_speed_mps=kmh / 3.6))
     assert res.kpis["completed"]
     assert res.kpis["gear_shifts"] <= 12
     _assert_no_hunting(res.df)
+    assert res.df["gear"].iloc[-1] == top
 
 
 @pytest.mark.parametrize("grade, pt1", [(0.12, False), (0.08, True), (0.12, True)])
@@ -547,5 +552,8 @@ def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
                    Driver(cruise_speed_mps=60 / 3.6))
     assert res.kpis["completed"]
     assert res.kpis["gear_shifts"] <= 30
-    assert res.kpis["trip_time_s"] < 600
+    # static full load 553 s; with the PT1 full load the truck holds gear 4 near 1900 rpm on
+    # 12 % (a landing in 5 would, while the engine rebuilds its power, fall into 5's
+    # downshift zone): 630 s
+    assert res.kpis["trip_time_s"] < 700
     _assert_no_hunting(res.df)
