@@ -46,6 +46,10 @@ def test_run_writes_timeseries_and_kpis(tmp_path, capsys):
     ("[strategy]\nname = 'paper'\nassist_acceleration = 'yes'\n",
      "assist_acceleration = 'yes' must be true or false"),
     ("strategy = 5\n", "strategy = 5 must be a table or a name"),
+    ("[strategy]\nname = 'none'\nmin_speed_fraction = 0.5\n",
+     "strategy 'none' has no parameter 'min_speed_fraction' (allowed: none)"),
+    ("[strategy]\nname = 'none'\nkwargs = 1\n", "strategy 'none' has no parameter 'kwargs'"),
+    ("[strategy]\nname = ['paper']\n", "unknown strategy ['paper']"),
     ("[bogus]\n", "bogus: unknown section"),
     ("not toml [[[", "not valid TOML"),
 ])
@@ -59,3 +63,17 @@ def test_run_bad_scenarios_exit_2_one_line(tmp_path, capsys, content, text):
     err = capsys.readouterr().err.strip()
     assert text in err and str(sc) in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_strategy_parameters_reach_the_strategy(tmp_path):
+    from hatsim.io.scenario import load_scenario
+    from hatsim.simulate import PaperStrategy
+
+    sc = tmp_path / "s.toml"
+    sc.write_text("[strategy]\nname = 'paper'\nassist_acceleration = true\n"
+                  "min_speed_fraction = 0.7\n")
+    st = load_scenario(sc).strategy
+    assert isinstance(st, PaperStrategy)
+    assert st.assist_acceleration is True and st.min_speed_fraction == 0.7
+    sc.write_text("[strategy]\nname = 'paper'\n")
+    assert load_scenario(sc).strategy.assist_acceleration is False

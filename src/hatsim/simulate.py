@@ -157,7 +157,10 @@ class PaperStrategy(Strategy):
     - True: the motor also takes the accelerations. A launch from half the cruise speed then
       asks the motor for m a v, about 400 kW for 40 t at 0.5 m/s^2 and 70 km/h.
     - Below ``min_speed_fraction`` of the cruise speed (launches, stops), the e-axle gives
-      nothing and the engine drives alone."""
+      nothing and the engine drives alone.
+    - It acts in the driver's drive mode only: while the driver coasts ahead of a lower
+      target, brakes, or shifts, the e-axle gives nothing (no regeneration in the service
+      brake's place; a strategy that regenerates there is a separate one)."""
 
     name = "paper"
 
@@ -202,11 +205,12 @@ STRATEGIES = {"none": NoAssist, "paper": PaperStrategy}
 
 def strategy_by_name(name: str, **params) -> Strategy:
     """The strategy called ``name``, built with ``params`` (its constructor's arguments)."""
-    if name not in STRATEGIES:
+    if not isinstance(name, str) or name not in STRATEGIES:
         raise HatsimInputError(f"unknown strategy {name!r}; allowed: "
                                f"{', '.join(sorted(STRATEGIES))}", field="strategy")
     cls = STRATEGIES[name]
-    allowed = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    allowed = [p.name for p in inspect.signature(cls).parameters.values()
+               if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
     unknown = sorted(set(params) - set(allowed))
     if unknown:
         raise HatsimInputError(f"strategy {name!r} has no parameter {unknown[0]!r} (allowed: "
