@@ -389,30 +389,46 @@ def strategy_force(kind, sp, plan_s, plan_f, s, v, v_ref, f_req, f_res, f_flat, 
 
 
 @_inl
+def gearbox_input_speed(P, v_t2, ratio):
+    """Gearbox input (engine) speed [rad/s] at drive-wheel speed v_t2 [m/s] in a gear of
+    ``ratio``."""
+    return v_t2 / P[P_R2] * P[P_AXLE_RATIO] * ratio
+
+
+@_inl
+def net_full_load_torque(P, w, fl_w, fl_t):
+    """The stationary full-load torque at engine speed w [rad/s] less the auxiliaries' [N m]."""
+    return curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w
+
+
+@_inl
 def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab,
-                  awg, atg, atab, t_ret_out, t_ret_in, e_land, t_wait, m_in, pt1_w, pt1_tau):
+                  awg, atg, atab, t_ret_out, t_ret_in, e_land, pt1_w, pt1_tau):
     """True when gear g, at the speed the truck will have at the end of the shift's traction
     interruption, runs above idle and stays outside its downshift zone, i.e. where the
     downshift rule would not take the shift back.
 
     The gear is judged at the force the driver will ask for when that rule can first act,
-    ``t_wait`` [s] after the landing: the demanded drive-axle force ``f_dem`` plus what the
-    driver's P control (gain P_KP) still asks for to regain the ``e_land`` [m/s] lost in
-    neutral, the truck gaining speed meanwhile with what gear g has beyond ``f_dem`` at its
-    full load (``m_in`` [kg], the inertial mass). With the dynamic (PT1) full load
+    the minimum time between shift starts less the interruption after the landing: the
+    demanded drive-axle force ``f_dem`` plus what the driver's P control (gain P_KP) still
+    asks for to regain the ``e_land`` [m/s] lost in neutral, the truck (its inertial mass)
+    gaining speed meanwhile with what gear g has beyond ``f_dem`` at its full load. With the
+    dynamic (PT1) full load
     (P[P_PT1_ON]; time constant from ``pt1_w``, ``pt1_tau``) the engine rebuilds its power
     after the shift from the idle full load: that costs the truck (F - F_idle) tau / m of
     speed (F what is asked for), added to what is to regain; a gear that cannot even hold
     its speed is judged at its full load at the speed left after the rebuild. The torque is
     capped at the full load."""
-    w = v_t2_end / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
+    w = gearbox_input_speed(P, v_t2_end, ratios[g])
     if w < P[P_W_IDLE]:
         return False
-    t_full = curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w
+    t_full = net_full_load_torque(P, w, fl_w, fl_t)
     t, _ = tractor_engine_side(P, f_dem, v_t2_end, g, ratios, wg, tg, tab, awg, atg, atab,
                                t_ret_out, t_ret_in)
     if e_land <= 0.0 and P[P_PT1_ON] <= 0:
         return not below_line(w, min(t, t_full), w_dn_t, w_dn_T)
+    m_in = P[P_MASS] + P[P_MRED]
+    t_wait = max(P[P_T_MIN_SHIFT] - P[P_T_INTERRUPT], 0.0)
     t_1, _ = tractor_engine_side(P, f_dem + 1000.0, v_t2_end, g, ratios, wg, tg, tab, awg,
                                  atg, atab, t_ret_out, t_ret_in)
     dt_df = max((t_1 - t) / 1000.0, 1e-9)              # gearbox input torque per wheel force
@@ -426,11 +442,10 @@ def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg,
                   * interp1(w, pt1_w, pt1_tau))
     if t >= t_full:
         # no surplus: the gear runs at its full load, at the speed left after the rebuild
-        v_end = v_t2_end - dv_pt1
-        w = v_end / P[P_R2] * P[P_AXLE_RATIO] * ratios[g]
+        w = gearbox_input_speed(P, v_t2_end - dv_pt1, ratios[g])
         if w < P[P_W_IDLE]:
             return False
-        t = curve_torque(w, fl_w, fl_t) - P[P_P_AUX] / w
+        t = net_full_load_torque(P, w, fl_w, fl_t)
     elif e_land + dv_pt1 > 0.0:
         e = e_land + dv_pt1                            # speed to regain [m/s]
         a_sur = (t_full - t) / dt_df / m_in            # what the gear can add [m/s^2]
@@ -453,7 +468,7 @@ def lands_in_gear(P, g, v_t2_end, f_dem, ratios, w_dn_t, w_dn_T, fl_w, fl_t, wg,
 @njit(cache=True)
 def choose_gear(P, ratios, f2_req, v_t2, v_t2_stall, gear, w_up_t, w_up_T, w_dn_t, w_dn_T,
                 fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_ret_out, t_ret_in, allow_normal,
-                dv_shift, e_land, t_wait, m_in, pt1_w, pt1_tau):
+                dv_shift, e_land, pt1_w, pt1_tau):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``v_t2`` is the drive wheels' speed the rules see
@@ -465,11 +480,10 @@ def choose_gear(P, ratios, f2_req, v_t2, v_t2_stall, gear, w_up_t, w_up_T, w_dn_
     deceleration times the interruption, and the wheels' slip, gone while the clutch is
     open (the clutch closes at the vehicle's speed). An upshift must land the new gear, at
     that lower speed, outside the zone where the downshift rule would take it back
-    (:func:`lands_in_gear`), as an AMT controller predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
-    neutral and shifts down again. ``e_land`` [m/s], ``t_wait`` [s] and ``m_in`` [kg]: the
-    speed the driver will want back after the landing, the time until the downshift rule
-    can first act, and the inertial mass; ``pt1_w``, ``pt1_tau``: the PT1 time constants
-    (see :func:`lands_in_gear`).
+    (:func:`lands_in_gear`), as an AMT controller predicts; otherwise a truck crawling up a
+    steep grade shifts up, loses its speed in neutral and shifts down again. ``e_land``
+    [m/s]: the speed the driver will want back after the landing; ``pt1_w``, ``pt1_tau``:
+    the PT1 time constants (see :func:`lands_in_gear`).
     """
     ng = ratios.size
     r2 = P[P_R2]
@@ -518,7 +532,7 @@ def choose_gear(P, ratios, f2_req, v_t2, v_t2_stall, gear, w_up_t, w_up_T, w_dn_
                 dv_shift >= 0.0 or lands_in_gear(P, g + 1, v_t2 + dv_shift, f2_req, ratios,
                                                  w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg,
                                                  atg, atab, t_ret_out, t_ret_in, e_land,
-                                                 t_wait, m_in, pt1_w, pt1_tau)):
+                                                 pt1_w, pt1_tau)):
             g += 1
         else:
             break
@@ -537,8 +551,8 @@ def choose_gear(P, ratios, f2_req, v_t2, v_t2_stall, gear, w_up_t, w_up_T, w_dn_
                     and (dv_shift >= 0.0 or lands_in_gear(P, gn, v_t2 + dv_shift, f2_req,
                                                           ratios, w_dn_t, w_dn_T, fl_w, fl_t,
                                                           wg, tg, tab, awg, atg, atab,
-                                                          t_ret_out, t_ret_in, e_land, t_wait,
-                                                          m_in, pt1_w, pt1_tau)):
+                                                          t_ret_out, t_ret_in, e_land, pt1_w,
+                                                          pt1_tau)):
                 return gn
     return g
 
@@ -864,9 +878,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             g_new = choose_gear(P, ratios, f2_req, v_t2_now, v_t2, gear, w_up_t, w_up_T,
                                 w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg, atg, atab,
                                 t_ret_out, t_ret_in, allow, dv_roll + min(v - v_t2_now, 0.0),
-                                e_land,
-                                max(P[P_T_MIN_SHIFT] - P[P_T_INTERRUPT], 0.0), m_in, pt1_w,
-                                pt1_tau)
+                                e_land, pt1_w, pt1_tau)
             if g_new != gear:
                 shift_target = g_new
                 shift_left = P[P_T_INTERRUPT]

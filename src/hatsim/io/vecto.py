@@ -144,6 +144,11 @@ def _increasing(csv: _Csv, col: int, name: str, strict: bool = True) -> None:
 
 def _read_json(path: Path, kind: str) -> dict[str, Any]:
     """Read a VECTO JSON file, check its Header.FileVersion and return its Body."""
+    return _read_doc(path, kind)["Body"]
+
+
+def _read_doc(path: Path, kind: str) -> dict[str, Any]:
+    """Read a VECTO JSON file and check its Header.FileVersion; the whole document."""
     path = Path(path)
     text = decl.read_text(path)
     try:
@@ -159,10 +164,9 @@ def _read_json(path: Path, kind: str) -> dict[str, Any]:
         raise HatsimInputError(f"Header.FileVersion = {version!r} is not supported for a {kind} "
                                f"file (supported: {', '.join(map(str, allowed))})",
                                source=str(path), field="Header.FileVersion")
-    body = doc["Body"]
-    if not isinstance(body, dict):
+    if not isinstance(doc["Body"], dict):
         raise HatsimInputError("'Body' must be an object", source=str(path), field="Body")
-    return body
+    return doc
 
 
 _MISSING = object()
@@ -638,8 +642,8 @@ def _merge(base: Any, update: Any, where: str, path: Path) -> Any:
                                    f"{len(update)}", source=str(path), field=where)
         return [_merge(b, u, f"{where}[{i}]", path) for i, (b, u) in
                 enumerate(zip(base, update))]
-    if isinstance(update, (dict, list)) or (isinstance(base, (int, float)) and
-                                             not isinstance(update, (int, float))):
+    if isinstance(update, list) or (isinstance(base, (int, float)) and
+                                    not isinstance(update, (int, float))):
         raise HatsimInputError(f"{where} = {update!r} must be a "
                                f"{'number' if isinstance(base, (int, float)) else 'value'} like "
                                f"{base!r}", source=str(path), field=where)
@@ -671,8 +675,7 @@ def write_job_variant(job_path: str | Path, dest_dir: str | Path, *,
     if vehicle:
         # the change is checked in full, and the changed file read back as a vehicle file,
         # before anything is written
-        _read_json(vpath, "vehicle")               # the header and version
-        doc = json.loads(decl.read_text(vpath))
+        doc = _read_doc(vpath, "vehicle")
         doc["Body"] = _merge(doc["Body"], vehicle, "", vpath)
         text = json.dumps(doc, indent=2)
         with tempfile.TemporaryDirectory() as tmp:
