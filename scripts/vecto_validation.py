@@ -108,13 +108,27 @@ def v301_table(zk) -> str:
     return "\n".join(lines)
 
 
+def bridge_table(runs, zk, vs) -> str:
+    """VECTO 3.0.1 on the test-folder job, *estimated* (no 3.0.1 run of it exists here): its
+    result on the zip job scaled by hatsim's own response to the zip job's input changes
+    (secondary retarder, RRC), i.e. 3.0.1(zip) x hatsim(test) / hatsim(zip)."""
+    ref = "reference"
+    e301 = V301[ref]["e_brake_retarder"] * runs[ref]["e_brake_kwh"] / zk[ref]["e_brake_retarder"]
+    e22 = abs(float(vsum_row(vs, ref)["Ebrake [kWh]"]))
+    return "\n".join([
+        "| reference loading, Ebrake [kWh] | VECTO 2.2 | VECTO 3.0.1 (estimate) | hatsim |",
+        "| --- | --- | --- | --- |",
+        f"| test-folder job | {e22:.2f} | {e301:.2f} ({_pct(e301, e22)}) | "
+        f"{runs[ref]['e_brake_kwh']:.2f} ({_pct(runs[ref]['e_brake_kwh'], e22)}) |"])
+
+
 def write_blocks(doc: Path, blocks: dict[str, str]) -> None:
     text = doc.read_text(encoding="utf-8")
     for name, body in blocks.items():
-        pat = re.compile(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)", re.S)
+        pat = re.compile(rf"(<!-- BEGIN {name} -->\n)(?:.*?\n)?(<!-- END {name} -->)", re.S)
         if not pat.search(text):
             raise SystemExit(f"{doc}: no <!-- BEGIN {name} --> ... <!-- END {name} --> block")
-        text = pat.sub(lambda m: m.group(1) + body + m.group(2), text)
+        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
     doc.write_text(text, encoding="utf-8")
 
 
@@ -138,7 +152,8 @@ def main() -> None:
     vm = read_vmod(v / "results" / "40t_Long_Haul_Truck_Regional_Delivery_Reference Loading.vmod")
     blocks = {"vsum": vsum_table({ld: r[1] for ld, r in runs.items()}, vs),
               "no-pt1": no_pt1_table(static, vs), "bands": band_table(df, vm),
-              "v301": v301_table(zk)}
+              "v301": v301_table(zk),
+              "bridge": bridge_table({ld: r[1] for ld, r in runs.items()}, zk, vs)}
     for name, body in blocks.items():
         print(f"[{name}]\n{body}\n")
     write_blocks(DOC, blocks)
