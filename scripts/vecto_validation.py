@@ -47,6 +47,9 @@ V301_ROWS = [("FC-Map [g/km]", "fc_map_g_per_km", 2), ("time [s]", "time_s", 1),
              ("Ebrake + Eretarder [kWh]", "e_brake_retarder", 3),
              ("Etransm [kWh]", "e_transm_kwh", 3), ("Eaux [kWh]", "e_aux_kwh", 3),
              ("EposICE [kWh]", "e_pos_ice_kwh", 2)]
+# the same job with the retarder where VECTO 3.0.x's PowertrainBuilder chains a 'Secondary' one:
+# between gearbox and clutch, i.e. on the gearbox input (hatsim's 'Primary')
+ZIP_JOB_VEHICLE_RET_IN = {**ZIP_JOB_VEHICLE, "Retarder": {"Type": "Primary"}}
 V301 = {"empty": {"fc_map_g_per_km": 224.904, "time_s": 1553.35},
         "reference": {"fc_map_g_per_km": 305.383, "time_s": 1558.56, "e_air_kwh": 13.680,
                       "e_roll_kwh": 11.543, "e_brake_kwh": 7.060, "e_retarder_kwh": 0.565,
@@ -94,7 +97,7 @@ def band_table(df, vm) -> str:
                       "| VECTO 2.2 | " + " | ".join(f"{x:.3f}" for x in ev) + " |"])
 
 
-def v301_table(zk) -> str:
+def v301_table(zk, zk_in) -> str:
     lines = ["| quantity | empty hatsim / 3.0.1 | reference hatsim / 3.0.1 | "
              "full hatsim / 3.0.1 |", "| --- | --- | --- | --- |"]
     for label, key, nd in V301_ROWS:
@@ -105,6 +108,11 @@ def v301_table(zk) -> str:
             cells.append("" if ref is None else
                          f"{h:.{nd}f} / {ref:.{nd}f} ({100 * (h / ref - 1):+.1f} %)")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    for label, key, nd in V301_ROWS:
+        if key in ("fc_map_g_per_km", "e_retarder_kwh", "e_brake_retarder"):
+            h, ref = zk_in[key], V301["reference"][key]
+            lines.append(f"| {label}, retarder on the gearbox input |  | "
+                         f"{h:.{nd}f} / {ref:.{nd}f} ({100 * (h / ref - 1):+.1f} %) |  |")
     return "\n".join(lines)
 
 
@@ -146,13 +154,16 @@ def main() -> None:
         zjob = write_job_variant(job, tmp, vehicle=ZIP_JOB_VEHICLE)
         zk = {ld: run_vecto(zjob, cyc, ld, declaration_dir=v / "declaration")[1]
               for ld in LOADINGS}
-    for k in zk.values():
+    with tempfile.TemporaryDirectory() as tmp:
+        zjob = write_job_variant(job, tmp, vehicle=ZIP_JOB_VEHICLE_RET_IN)
+        zk_in = run_vecto(zjob, cyc, "reference", declaration_dir=v / "declaration")[1]
+    for k in [*zk.values(), zk_in]:
         k["e_brake_retarder"] = k["e_brake_kwh"] + k["e_retarder_kwh"]
     df = runs["reference"][0].df
     vm = read_vmod(v / "results" / "40t_Long_Haul_Truck_Regional_Delivery_Reference Loading.vmod")
     blocks = {"vsum": vsum_table({ld: r[1] for ld, r in runs.items()}, vs),
               "no-pt1": no_pt1_table(static, vs), "bands": band_table(df, vm),
-              "v301": v301_table(zk),
+              "v301": v301_table(zk, zk_in),
               "bridge": bridge_table({ld: r[1] for ld, r in runs.items()}, zk, vs)}
     for name, body in blocks.items():
         print(f"[{name}]\n{body}\n")

@@ -92,3 +92,21 @@ def test_braking_total_against_vecto_301(zip_runs):
     k = zip_runs["reference"]
     ours = k["e_brake_kwh"] + k["e_retarder_kwh"]
     assert ours == pytest.approx(V301_REF["e_brake_kwh"] + V301_REF["e_retarder_kwh"], rel=0.05)
+
+
+def test_retarder_gap_is_where_301_places_a_secondary_retarder(vecto_dir, tmp_path, zip_runs):
+    # VECTO 3.0.x's PowertrainBuilder chains axle gear -> gearbox -> retarder -> clutch for a
+    # 'Secondary' retarder, so there it turns at the gearbox input speed. hatsim keeps it on the
+    # cardan shaft (-18 % against 3.0.1); on the gearbox input ('Primary' in hatsim) it lands
+    # within 6 % (measured 0.532 against 0.565 kWh), and the brakes take up the difference
+    from hatsim.vecto_run import run_vecto
+
+    job = write_job_variant(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto", tmp_path,
+                            vehicle={**ZIP_JOB_VEHICLE, "Retarder": {"Type": "Primary"}})
+    k = run_vecto(job, vecto_dir / "cycles" / "Regional_Delivery.vdri", "reference",
+                  declaration_dir=vecto_dir / "declaration")[1]
+    sec = zip_runs["reference"]
+    assert k["e_retarder_kwh"] > 1.1 * sec["e_retarder_kwh"]
+    assert k["e_retarder_kwh"] == pytest.approx(V301_REF["e_retarder_kwh"], rel=0.08)
+    assert (k["e_brake_kwh"] + k["e_retarder_kwh"]) == pytest.approx(
+        sec["e_brake_kwh"] + sec["e_retarder_kwh"], rel=0.02)
