@@ -129,3 +129,32 @@ def test_other_mission_cycle_long_haul_runs_end_to_end(vecto_dir, tmp_path, caps
     sinks = sum(k[x] for x in ("e_air_kwh", "e_roll_kwh", "e_grad_kwh", "e_brake_kwh",
                                "e_transm_kwh", "e_aux_kwh", "e_acc_kwh", "e_retarder_kwh"))
     assert k["e_pos_ice_kwh"] + k["e_neg_ice_kwh"] == pytest.approx(sinks, rel=0.01)  # neg < 0
+
+
+def test_cli_engineering_mode_job_says_declaration_rules_apply(vecto_dir, tmp_path, capsys):
+    # hatsim rebuilds VECTO's declaration mode; a job saved in engineering mode runs with the
+    # same rules, and the user is told so on stderr and in the JSON (not silently)
+    import shutil
+
+    src = vecto_dir / "40t_truck"
+    for f in src.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    job = tmp_path / "40t_Long_Haul_Truck.vecto"
+    d = json.loads(job.read_text(encoding="utf-8-sig"))
+    d["Body"]["SavedInDeclMode"] = False
+    job.write_text(json.dumps(d), encoding="utf-8")
+    k = {}
+    cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
+    for path in (src / job.name, job):
+        with pytest.raises(SystemExit) as ei:
+            main(["vecto", str(path), "--cycle", str(cycle), "--loading", "empty",
+                  "--declaration", str(vecto_dir / "declaration"), "--json"])
+        assert ei.value.code == 0
+        cap = capsys.readouterr()
+        k[path] = json.loads(cap.out), cap.err
+    (decl, decl_err), (eng, eng_err) = k[src / job.name], k[job]
+    assert decl_err == "" and decl["job_saved_in_declaration_mode"] and decl["notes"] == []
+    assert not eng["job_saved_in_declaration_mode"]
+    assert "engineering mode" in eng_err and eng_err.startswith("hatsim: note: ")
+    assert eng["notes"] and "declaration mode" in eng["notes"][0]
+    assert eng["fc_map_g_per_km"] == decl["fc_map_g_per_km"]

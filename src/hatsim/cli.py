@@ -114,7 +114,9 @@ def vecto(
     if loading not in ("empty", "reference", "full"):
         _fail(HatsimInputError(f"--loading = {loading!r}: allowed empty, reference, full"))
     try:
-        res, k, _job = run_vecto(job, cycle, loading, loading_kg, mission, declaration)
+        res, k, vjob = run_vecto(job, cycle, loading, loading_kg, mission, declaration)
+        for note in vjob.notes:
+            typer.echo(f"hatsim: note: {note}", err=True)
         if out is not None:
             write_atomically(out, timeseries_writers(res.df, k))
     except HatsimInputError as exc:

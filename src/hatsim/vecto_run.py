@@ -80,6 +80,8 @@ def vsum_kpis(res: Result, job) -> dict:
         "mission": job.mission,
         "gear_shifts": k["gear_shifts"],
         "completed": k["completed"],
+        "job_saved_in_declaration_mode": job.saved_in_declaration_mode,
+        "notes": list(job.notes),
     }
     if job.loading_kg > 0:
         out["fc_final_l_per_100tkm"] = out["fc_final_l_per_100km"] / (job.loading_kg / 1000.0)

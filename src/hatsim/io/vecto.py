@@ -977,6 +977,11 @@ class VectoJob:
     vsum_key: VsumKey
     job_path: Path
     files: dict[str, Path] = field(default_factory=dict)
+    saved_in_declaration_mode: bool = True
+    """The job's SavedInDeclMode; hatsim applies the declaration rules either way."""
+    notes: tuple[str, ...] = ()
+    """What the run does differently from what the job asks (e.g. an engineering-mode job run
+    with the declaration rules); the CLI prints them on stderr."""
 
 
 def _exists(job: Path, p: Path | None, what: str, via: Path | None = None) -> Path:
@@ -1258,11 +1263,21 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
         vsum_key=VsumKey(input_file=job_path.name, cycle=cycle_name,
                          mass_kg=veh.curb_mass_kg + mis.mass_extra_kg, loading_kg=lk,
                          loading=loading_name),
-        job_path=job_path,
+        job_path=job_path, saved_in_declaration_mode=job.declaration_mode,
+        notes=_job_notes(job),
         files={"vehicle": veh.path, "engine": eng.path, "gearbox": gbx.path,
                "full_load": fld.path, "fuel_map": fmap.path, "axle_loss_map": axle_map.path,
                "vacc": vacc.path, **({"cycle": cycle.path} if cycle is not None else {})},
     )
+
+
+def _job_notes(job: JobFile) -> tuple[str, ...]:
+    if job.declaration_mode:
+        return ()
+    return (f"{job.path.name} was saved in engineering mode (SavedInDeclMode = false); hatsim "
+            "runs it in declaration mode: masses, loadings, auxiliaries, the .vacc and the "
+            "driver settings come from the declaration tables and VECTO's declaration rules, "
+            "not from the job's Loading, VACC, LAC, OverSpeedEcoRoll or auxiliary files",)
 
 
 def _split_camel(name: str) -> list[str]:
