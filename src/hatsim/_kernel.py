@@ -610,6 +610,15 @@ def launch_gear(P, ratios, f_need, fl_w, fl_t, wg, tg, tab, awg, atg, atab, t_re
 
 
 @njit(cache=True)
+def service_brake_force(f_drive, f_res, m_in, a):
+    """Service-brake force [N, >= 0] that leaves the truck the acceleration ``a`` [m/s^2]:
+    what the drive forces ``f_drive`` [N] give beyond the resistances ``f_res`` [N] and the
+    inertial force m_in a (Newton's second law, m_in [kg] with the rotating masses); zero
+    where they give less (the brake cannot push)."""
+    return max(0.0, f_drive - f_res - m_in * a)
+
+
+@njit(cache=True)
 def dynamic_full_load_torque(t_full, w, p_prev, dt_prev, pt1_w, pt1_tau, p_floor):
     """Full-load torque [N m] at speed w on the dynamic (PT1) full load, from the stationary
     ``t_full`` (see :func:`hatsim.physics.engine.dynamic_full_load_power`). Compiled as its
@@ -910,11 +919,11 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
             a_roll = (f2 + f3 - f_res) / m_in
             if want_brake:
-                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
+                f_brake = service_brake_force(f2 + f3, f_res, m_in, a_cmd)
             elif (a_roll > 0.0 and v + a_roll * dt > max(v_upper, e_b) + 0.01) or a_roll > a_hi:
                 a_t = min(max(v_upper, e_b) - v, 0.0) / dt if v > max(v_upper, e_b) else 0.0
                 a_t = min(a_t, a_hi)
-                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_t)
+                f_brake = service_brake_force(f2 + f3, f_res, m_in, a_t)
             w_goal = w_ax * ratios[shift_target]
             frac = min(dt / shift_left, 1.0)
             w_e_new = w_e + (w_goal - w_e) * frac
@@ -926,7 +935,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         elif clutch == 0:
             # clutch open (stopping): brakes only (and a secondary retarder's drag)
             f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
-            f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
+            f_brake = service_brake_force(f2 + f3, f_res, m_in, a_cmd)
             w_e_new = P[P_W_IDLE]
         else:
             w_in = w_ax * ratios[gear]
@@ -976,7 +985,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                         a_goal = a_cmd
                         if not want_brake and mode != MODE_BRAKE and not back_brake:
                             a_goal = min(max((v_upper - v) / dt, a_cmd), a_coast)
-                        f_brake = max(0.0, f2 + f3 - f_res - m_in * a_goal)
+                        f_brake = service_brake_force(f2 + f3, f_res, m_in, a_goal)
                         mode = MODE_BRAKE
                     else:
                         mode = MODE_COAST
@@ -988,7 +997,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 t_in = 0.0
                 t_ax_in = 0.0
                 w_e_new = P[P_W_IDLE]
-                f_brake = max(0.0, f2 + f3 - f_res - m_in * a_cmd)
+                f_brake = service_brake_force(f2 + f3, f_res, m_in, a_cmd)
         # traction limit of the drive axle
         f2_lim = P[P_MU2] * n2
         if f2 > f2_lim:
@@ -1019,11 +1028,11 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 dt = -v / a
                 v2 = 0.0
                 a = (v2 - v) / dt
-                f_brake = max(0.0, f2 + f3 - f_res - m_in * a)
+                f_brake = service_brake_force(f2 + f3, f_res, m_in, a)
         if v2 < 1e-3 and mode == MODE_BRAKE:
             v2 = 0.0
             a = (v2 - v) / dt
-            f_brake = max(0.0, f2 + f3 - f_res - m_in * a)
+            f_brake = service_brake_force(f2 + f3, f_res, m_in, a)
         vbar = 0.5 * (v + v2)
         ds = vbar * dt
 
