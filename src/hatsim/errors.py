@@ -18,6 +18,10 @@ class HatsimInputError(ValueError):
         super().__init__(prefix + message)
 
 
+MAX_LISTED = 3
+"""At most this many problems are listed in one message (a bad table gives one per row)."""
+
+
 def from_validation_error(exc, source: str | None = None, prefix: str = "") -> HatsimInputError:
     """Turn a pydantic ``ValidationError`` into one readable :class:`HatsimInputError`.
 
@@ -39,9 +43,13 @@ def from_validation_error(exc, source: str | None = None, prefix: str = "") -> H
         if err.get("type") == "extra_forbidden":
             msg = "unknown field (check the spelling)"
         value = err.get("input")
+        if isinstance(value, float):
+            value = float(value)            # np.float64(1.5) -> 1.5 in the message
         if isinstance(value, dict):
             parts.append(f"{loc}: {msg}")
         else:
             parts.append(f"{loc} = {value!r}: {msg}")
     field = ".".join(str(p) for p in exc.errors()[0].get("loc", ())) if exc.errors() else None
+    if len(parts) > MAX_LISTED:
+        parts = parts[:MAX_LISTED] + [f"and {len(parts) - MAX_LISTED} more"]
     return HatsimInputError("; ".join(parts), source=source, field=field)

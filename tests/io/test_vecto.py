@@ -425,7 +425,11 @@ def test_missing_declaration_table(paths, tmp_path):
     ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,10,0,0\n5,10,0,0\n", "line 4, column <s>"),
     ("<t>,<v>\n0,0\n1,10\n", "time-based"),
     ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,0,0,0\n9,10,0,0\n", "line 3: target speed 0"),
-    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,10,40,0\n", "grade"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,10,40,0\n", r"line 3, column <grad>: 40 % is outside"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,500,0,0\n", r"500 km/h is outside .*\[0, 150\]"),
+    ("<s>,<v>,<grad>,<stop>\n0,0.1,0,0\n5,0.1,0,0\n", "0 \\(a stop\\) or at least 1 km/h"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n5,0,0,1\n", "never moves"),
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,1e9\n5,10,0,0\n", r"1e\+09 s is outside"),
 ])
 def test_vdri_errors(tmp_path, text, match):
     p = tmp_path / "Bad_Cycle.vdri"
@@ -486,3 +490,60 @@ def test_mission_from_cycle_name_and_its_error(paths, tmp_path):
     job = vecto.load_vecto_job(paths["job"], paths["decl"], "LongHaul", "reference",
                                cycle_path=cyc)
     assert job.mission == "LongHaul" and job.loading_kg == pytest.approx(19300.0)
+
+
+def _axle(k, key, value):
+    return lambda d: d["Body"]["AxleConfig"]["Axles"][k].update({key: value})
+
+
+def _edit_rows(fn):
+    def edit(path):
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+        path.write_text("\n".join(fn(lines)) + "\n", encoding="utf-8")
+    return edit
+
+
+@pytest.mark.parametrize("name, edit, match", [
+    (f"{JOB}.vveh", _axle(1, "FzISO", 0), r"Axles\[1\]\.FzISO = 0 is outside .*\(0, 200000\] N"),
+    (f"{JOB}.vveh", _axle(1, "FzISO", -31300), r"FzISO = -31300 is outside"),
+    (f"{JOB}.vveh", _axle(0, "RRCISO", -0.0065), r"Axles\[0\]\.RRCISO = -0.0065 is outside"),
+    (f"{JOB}.vveh", lambda d: d["Body"].update(CdA=-6.3), r"CdA = -6.3 is outside .*m\^2"),
+    (f"{JOB}.vveh", lambda d: d["Body"].update(CurbWeight="heavy"), "CurbWeight = 'heavy'"),
+    (f"{JOB}.vgbx", lambda d: d["Body"].update(TracInt="x"), "TracInt = 'x' is not a finite"),
+    (f"{JOB}.vgbx", lambda d: d["Body"].update(TqReserve=None), "TqReserve = None"),
+    (f"{JOB}.vgbx", lambda d: d["Body"]["Gears"][3].update(Ratio=-9.02),
+     r"Gears\[3\]\.Ratio = -9.02 is outside the allowed range \(0, 100\]"),
+    (f"{JOB}.vgbx", lambda d: d["Body"].update(TorqueConverter={"Enabled": "false"}),
+     r"TorqueConverter\.Enabled = 'false' has the wrong type \(expected bool\)"),
+    (f"{JOB}.vecto", lambda d: d["Body"].update(SavedInDeclMode="false"),
+     "SavedInDeclMode = 'false' has the wrong type"),
+    (f"{JOB}.vecto", lambda d: d["Body"].update(EngineOnlyMode="false"), "EngineOnlyMode"),
+    (f"{JOB}.vfld", _edit_rows(lambda L: L[:3]), r"starts at 560 rpm .* above 55% .*n_lo"),
+    (f"{JOB}.vfld", _edit_rows(lambda L: [L[0]] + [",".join([r.split(",")[0], "0"]
+                                                             + r.split(",")[2:]) for r in L[1:]]),
+     "nowhere positive"),
+    (f"{JOB}.vfld", _edit_rows(lambda L: [L[0]] + [r.replace(".", ",") for r in L[1:]]),
+     r"line \d+, column drag torque \[Nm\]: .* is positive"),
+    (f"{JOB}.vmap", _edit_rows(lambda L: L[:2] + [L[1]] + L[2:]),
+     r"line 3: the point \(engine speed \[rpm\] .*\) is given twice \(also line 2\)"),
+    (f"{JOB}.vmap", _edit_rows(lambda L: [L[0]] + [f"{600 + 10 * i},{100 * i},{1000 + i}"
+                                                    for i in range(6)]), "all points lie on one"),
+    ("Indirect Gear.vtlm", _edit_rows(lambda L: [L[0]] + ["1000,0,5"] * 5), "given twice"),
+])
+def test_component_values_are_checked(paths, truck_copy, name, edit, match):
+    p = truck_copy / name
+    (_edit_json(p, edit) if p.suffix in (".vveh", ".vgbx", ".vecto") else edit(p))
+    job = truck_copy / f"{JOB}.vecto"
+    with pytest.raises(HatsimInputError, match=match) as e:
+        vecto.load_vecto_job(job, paths["decl"], "RD", "reference")
+    assert str(p) in str(e.value) and len(str(e.value).splitlines()) == 1
+
+
+def test_retarder_loss_must_not_be_negative(paths, truck_copy):
+    _edit_json(truck_copy / f"{JOB}.vveh", lambda d: d["Body"]["Retarder"].update(
+        Type="Secondary", File="Retarder.vrlm"))
+    _edit_rows(lambda L: [L[0]] + [r.split(",")[0] + ",-1" for r in L[1:]])(
+        truck_copy / "Retarder.vrlm")
+    with pytest.raises(HatsimInputError, match=r"Retarder\.vrlm: line 2, column loss torque "
+                                               r"\[Nm\]: -1 is negative"):
+        vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD", "reference")

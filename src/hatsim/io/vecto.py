@@ -133,6 +133,23 @@ def _non_negative(csv: _Csv, col: int, name: str, why: str) -> None:
                                source=str(csv.path), field=name)
 
 
+def _scattered_points(csv: _Csv, names: tuple[str, ...]) -> None:
+    """A map of scattered (speed, torque) points: no point twice, and not all on one line
+    (VECTO triangulates them)."""
+    xy = csv.data[:, :2]
+    _, first, inv = np.unique(xy, axis=0, return_index=True, return_inverse=True)
+    dup = np.flatnonzero(first[inv.ravel()] != np.arange(len(xy)))
+    if dup.size:
+        i, j = first[inv.ravel()[dup[0]]], dup[0]
+        raise HatsimInputError(f"line {csv.lines[j]}: the point ({names[0]} {xy[j, 0]:g}, "
+                               f"{names[1]} {xy[j, 1]:g}) is given twice (also line "
+                               f"{csv.lines[i]})", source=str(csv.path))
+    if np.linalg.matrix_rank(xy - xy.mean(axis=0), tol=1e-9 * max(np.ptp(xy), 1.0)) < 2:
+        raise HatsimInputError("all points lie on one line: a map needs points spanning an "
+                               f"area of ({names[0]}, {names[1]}) to be triangulated",
+                               source=str(csv.path))
+
+
 def _increasing(csv: _Csv, col: int, name: str, strict: bool = True) -> None:
     x = csv.data[:, col]
     bad = np.flatnonzero(np.diff(x) <= 0 if strict else np.diff(x) < 0)
@@ -195,6 +212,21 @@ def _get(body: dict, key: str, path: Path, kind=None, default=_MISSING, prefix: 
     return cur
 
 
+def _num(body: dict, key: str, path: Path, lo: float, hi: float, default=_MISSING,
+         prefix: str = "", *, lo_open: bool = False, unit: str = "") -> float:
+    """A finite number ``body[key]`` within [lo, hi] (``lo_open``: (lo, hi]); the message
+    names the file, the field, the value and the range."""
+    v = _get(body, key, path, float, default=default, prefix=prefix)
+    if default is not _MISSING and v is default:
+        return v
+    if v < lo or v > hi or (lo_open and v == lo):
+        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise HatsimInputError(f"{prefix}{key} = {v:g} is outside the allowed range {rng}"
+                               f"{' ' + unit if unit else ''}", source=str(path),
+                               field=prefix + key)
+    return v
+
+
 def _ref(base: Path, value: str | None) -> Path | None:
     """Resolve a file reference relative to the referencing file's folder; None for NOFILE."""
     if value is None or not str(value).strip() or str(value).strip().upper() == NOFILE:
@@ -226,7 +258,17 @@ def read_vfld(path: str | Path) -> FullLoadCurve:
     names = ("engine speed [rpm]", "full load torque [Nm]", "drag torque [Nm]", "PT1 [s]")
     csv = _read_csv(path, 3, names, min_rows=2, optional=1)
     _increasing(csv, 0, names[0])
+    _non_negative(csv, 0, names[0], "")
+    _non_negative(csv, 1, names[1], " (the full load is a positive torque)")
     d = csv.data
+    pos = np.flatnonzero(d[:, 2] > 0)
+    if pos.size:
+        raise HatsimInputError(f"line {csv.lines[pos[0]]}, column {names[2]}: {d[pos[0], 2]:g} "
+                               "is positive (the drag torque is <= 0, VECTO's sign)",
+                               source=str(path), field=names[2])
+    if not np.any(d[:, 1] > 0):
+        raise HatsimInputError(f"column {names[1]} is nowhere positive", source=str(path),
+                               field=names[1])
     pt1 = d[:, 3].copy() if d.shape[1] > 3 else None
     return FullLoadCurve(d[:, 0].copy(), d[:, 1].copy(), d[:, 2].copy(), pt1, path)
 
@@ -251,6 +293,7 @@ def read_vmap(path: str | Path) -> FuelMap:
     names = ("engine speed [rpm]", "torque [Nm]", "fuel consumption [g/h]")
     c = _read_csv(path, 3, names, min_rows=4)
     _non_negative(c, 2, names[2], "")
+    _scattered_points(c, names)
     return FuelMap(c.data[:, 0].copy(), c.data[:, 1].copy(), c.data[:, 2].copy(), path)
 
 
@@ -276,6 +319,7 @@ def read_vtlm(path: str | Path) -> LossMap:
     names = ("input speed [rpm]", "input torque [Nm]", "torque loss [Nm]")
     c = _read_csv(path, 3, names, min_rows=4)
     _non_negative(c, 2, names[2], " (losses are positive)")
+    _scattered_points(c, names)
     return LossMap(c.data[:, 0].copy(), c.data[:, 1].copy(), c.data[:, 2].copy(), path)
 
 
@@ -294,6 +338,8 @@ def read_vrlm(path: str | Path) -> RetarderLossMap:
     names = ("retarder speed [rpm]", "loss torque [Nm]")
     c = _read_csv(path, 2, names, min_rows=2)
     _increasing(c, 0, names[0])
+    _non_negative(c, 0, names[0], "")
+    _non_negative(c, 1, names[1], " (a retarder's drag is a positive loss)")
     return RetarderLossMap(c.data[:, 0].copy(), c.data[:, 1].copy(), path)
 
 
@@ -360,6 +406,17 @@ class VectoCycle:
 
 
 _VDRI_REQUIRED = ("s", "v", "stop")
+
+
+CYCLE_MAX_SPEED_KMH = 150.0
+"""Highest target speed a cycle row may ask for [km/h] (VECTO's trucks are capped at 90)."""
+CYCLE_MIN_SPEED_KMH = 1.0
+"""Lowest non-zero target [km/h]; slower targets would not finish in the simulator's time
+budget (options.max_rows)."""
+CYCLE_MAX_GRADE_PCT = 30.0
+"""Steepest road grade [%], the limit of :class:`hatsim.route.Route`."""
+CYCLE_MAX_STOP_S = 86400.0
+"""Longest stop [s] (a day)."""
 
 
 def read_cycle(path: str | Path, *, compress: bool = False) -> VectoCycle:
@@ -433,11 +490,22 @@ def read_cycle(path: str | Path, *, compress: bool = False) -> VectoCycle:
                                        "number", source=str(path), field=f"<{k}>")
             data[k][i] = v
     s, v, grad, stop = data["s"], data["v"], data["grad"], data["stop"]
-    for k, arr, lo in (("v", v, 0.0), ("stop", stop, 0.0)):
-        bad = np.flatnonzero(arr < lo)
+    for k, arr, lo, hi, unit in (("v", v, 0.0, CYCLE_MAX_SPEED_KMH, "km/h"),
+                                 ("grad", grad, -CYCLE_MAX_GRADE_PCT, CYCLE_MAX_GRADE_PCT, "%"),
+                                 ("stop", stop, 0.0, CYCLE_MAX_STOP_S, "s")):
+        bad = np.flatnonzero((arr < lo) | (arr > hi))
         if bad.size:
-            raise HatsimInputError(f"line {lines[bad[0]]}, column <{k}>: {arr[bad[0]]:g} is "
-                                   "negative", source=str(path), field=f"<{k}>")
+            raise HatsimInputError(f"line {lines[bad[0]]}, column <{k}>: {arr[bad[0]]:g} {unit} "
+                                   f"is outside the allowed range [{lo:g}, {hi:g}] {unit}",
+                                   source=str(path), field=f"<{k}>")
+    bad = np.flatnonzero((v > 0) & (v < CYCLE_MIN_SPEED_KMH))
+    if bad.size:
+        raise HatsimInputError(f"line {lines[bad[0]]}, column <v>: {v[bad[0]]:g} km/h; a "
+                               f"target is 0 (a stop) or at least {CYCLE_MIN_SPEED_KMH:g} km/h",
+                               source=str(path), field="<v>")
+    if not np.any(v > 0):
+        raise HatsimInputError("no row has a target speed above 0: the truck never moves",
+                               source=str(path), field="<v>")
     bad = np.flatnonzero(np.diff(s) <= 0)
     if bad.size:
         i = bad[0] + 1
@@ -720,11 +788,11 @@ def read_job(path: str | Path) -> JobFile:
         gearbox_file=req("GearboxFile"),
         cycles=tuple(str(c) for c in _get(b, "Cycles", path, list, default=[])),
         aux=tuple(aux),
-        declaration_mode=bool(_get(b, "SavedInDeclMode", path, default=True)),
-        engine_only_mode=bool(_get(b, "EngineOnlyMode", path, default=False)),
+        declaration_mode=_get(b, "SavedInDeclMode", path, bool, default=True),
+        engine_only_mode=_get(b, "EngineOnlyMode", path, bool, default=False),
         vacc_file=_ref(path, _get(b, "VACC", path, default=None)),
-        start_stop_enabled=bool(_get(b, "StartStop.Enabled", path, default=False)),
-        lac_enabled=bool(_get(b, "LAC.Enabled", path, default=True)),
+        start_stop_enabled=_get(b, "StartStop.Enabled", path, bool, default=False),
+        lac_enabled=_get(b, "LAC.Enabled", path, bool, default=True),
         overspeed_mode=str(_get(b, "OverSpeedEcoRoll.Mode", path, default="OverSpeed")),
     )
 
@@ -769,19 +837,19 @@ def read_vveh(path: str | Path) -> VehicleFile:
         axles.append(VehicleAxle(
             tyre=str(_get(a, "Wheels", path, str, prefix=pre)),
             twin_tyres=bool(_get(a, "TwinTyres", path, bool, prefix=pre)),
-            rrc_iso=_get(a, "RRCISO", path, float, prefix=pre),
-            fz_iso_n=_get(a, "FzISO", path, float, prefix=pre),
-            inertia_kgm2=_get(a, "Inertia", path, float, default=0.0, prefix=pre)))
+            rrc_iso=_num(a, "RRCISO", path, 0.0, 0.05, prefix=pre, lo_open=True),
+            fz_iso_n=_num(a, "FzISO", path, 0.0, 2e5, prefix=pre, lo_open=True, unit="N"),
+            inertia_kgm2=_num(a, "Inertia", path, 0.0, 1e3, default=0.0, prefix=pre)))
     ret_type = str(_get(b, "Retarder.Type", path, default="None"))
     return VehicleFile(
         path=path, category=str(_get(b, "VehCat", path, str)),
-        curb_mass_kg=_get(b, "CurbWeight", path, float),
-        gvw_kg=_get(b, "MassMax", path, float) * 1000.0,
-        cda_m2=_get(b, "CdA", path, float),
-        rdyn_m=_get(b, "rdyn", path, float, default=0.0) / 1000.0,
+        curb_mass_kg=_num(b, "CurbWeight", path, 0.0, 1e5, lo_open=True, unit="kg"),
+        gvw_kg=_num(b, "MassMax", path, 0.0, 100.0, lo_open=True, unit="t") * 1000.0,
+        cda_m2=_num(b, "CdA", path, 0.0, 30.0, lo_open=True, unit="m^2"),
+        rdyn_m=_num(b, "rdyn", path, 0.0, 2000.0, default=0.0, unit="mm") / 1000.0,
         rim=str(_get(b, "Rim", path, str)),
         retarder_type=ret_type,
-        retarder_ratio=_get(b, "Retarder.Ratio", path, float, default=1.0),
+        retarder_ratio=_num(b, "Retarder.Ratio", path, 0.0, 10.0, default=1.0, lo_open=True),
         retarder_file=_ref(path, _get(b, "Retarder.File", path, default=None)),
         axle_configuration=str(_get(b, "AxleConfig.Type", path, str)),
         axles=tuple(axles))
@@ -815,9 +883,10 @@ def read_veng(path: str | Path) -> EngineFile:
 
     return EngineFile(
         path=path, model_name=str(_get(b, "ModelName", path, default="")),
-        displacement_l=_get(b, "Displacement", path, float) / 1000.0,
-        idle_speed_rpm=_get(b, "IdlingSpeed", path, float),
-        inertia_kgm2=_get(b, "Inertia", path, float, default=0.0),
+        displacement_l=_num(b, "Displacement", path, 0.0, 1e5, lo_open=True,
+                            unit="cm^3") / 1000.0,
+        idle_speed_rpm=_num(b, "IdlingSpeed", path, 0.0, 3000.0, lo_open=True, unit="rpm"),
+        inertia_kgm2=_num(b, "Inertia", path, 0.0, 100.0, default=0.0, unit="kg m^2"),
         full_load_file=req("FullLoadCurve"), fuel_map_file=req("FuelMap"),
         whtc_urban=_get(b, "WHTC-Urban", path, float),
         whtc_rural=_get(b, "WHTC-Rural", path, float),
@@ -857,7 +926,7 @@ def read_vgbx(path: str | Path) -> GearboxFile:
     for k, g in enumerate(raw):
         if not isinstance(g, dict):
             raise HatsimInputError(f"Gears[{k}] must be an object", source=str(path))
-        ratio = _get(g, "Ratio", path, float, prefix=f"Gears[{k}].")
+        ratio = _num(g, "Ratio", path, 0.0, 100.0, prefix=f"Gears[{k}].", lo_open=True)
         lm = _ref(path, _get(g, "LossMap", path, str, prefix=f"Gears[{k}]."))
         if lm is None:
             raise HatsimInputError(f"Gears[{k}].LossMap is <NOFILE>; declaration mode needs a "
@@ -867,10 +936,10 @@ def read_vgbx(path: str | Path) -> GearboxFile:
         path=path, model_name=str(_get(b, "ModelName", path, default="")),
         gearbox_type=str(_get(b, "GearboxType", path, default="AMT")),
         axle=entries[0], gears=tuple(entries[1:]),
-        traction_interruption_s=float(_get(b, "TracInt", path, default=1.0)),
-        torque_reserve=float(_get(b, "TqReserve", path, default=20.0)) / 100.0,
-        shift_time_s=float(_get(b, "ShiftTime", path, default=2.0)),
-        torque_converter=bool(_get(b, "TorqueConverter.Enabled", path, default=False)))
+        traction_interruption_s=_num(b, "TracInt", path, 0.0, 10.0, default=1.0, unit="s"),
+        torque_reserve=_num(b, "TqReserve", path, 0.0, 100.0, default=20.0, unit="%") / 100.0,
+        shift_time_s=_num(b, "ShiftTime", path, 0.0, 60.0, default=2.0, unit="s"),
+        torque_converter=_get(b, "TorqueConverter.Enabled", path, bool, default=False))
 
 
 # --------------------------------------------------------------------------------------------
@@ -1162,7 +1231,11 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
 
     # --- engine (notes §4.2) and auxiliaries (notes §2)
     inertia = decl.engine_inertia_kgm2(eng.displacement_l)
-    ch = decl.engine_characteristics(fld.speed_rpm, fld.full_load_nm, eng.idle_speed_rpm)
+    try:
+        ch = decl.engine_characteristics(fld.speed_rpm, fld.full_load_nm, eng.idle_speed_rpm)
+    except HatsimInputError as exc:
+        raise HatsimInputError(str(exc), source=f"{job_path}: {fld.path}",
+                               field=exc.field) from None
     aux_w: dict[str, float] = {}
     seen = set()
     for a in job.aux:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hatsim.errors import HatsimInputError
+
 CLUTCH_NORM_SPEED = 0.03
 """Normalised gearbox input speed below which the clutch slips (notes §4.3), ``Constants.cs``."""
 PREFERRED_SPEED_SHARE = 0.51
@@ -90,8 +92,19 @@ def engine_characteristics(speed_rpm, full_load_nm, idle_rpm: float) -> EngineCh
             p = (t0 + k * (x - n0)) * x * math.pi / 30.0
             if p > best_p:
                 best_p, best_n = p, x
-    n95h = max(_speeds_at_power(n, t, N95H_POWER_SHARE * best_p))
-    n_lo = min(_speeds_at_power(n, t, NLO_POWER_SHARE * best_p))
+    if best_p <= 0.0:
+        raise HatsimInputError("full-load torque is nowhere positive", field="full_load")
+    hi = _speeds_at_power(n, t, N95H_POWER_SHARE * best_p)
+    lo = _speeds_at_power(n, t, NLO_POWER_SHARE * best_p)
+    if not lo:
+        p0 = t[0] * n[0] * math.pi / 30.0
+        raise HatsimInputError(
+            f"full-load curve starts at {n[0]:g} rpm with {p0 / 1e3:.1f} kW, already above "
+            f"{NLO_POWER_SHARE:.0%} of its maximum {best_p / 1e3:.1f} kW: the shift polygons "
+            "need the speed n_lo where the power rises through that share (VECTO's "
+            "FullLoadCurve; the curve must start near idle)", field="full_load")
+    n95h = max(hi)
+    n_lo = min(lo)
     grid = np.unique(np.concatenate([[idle_rpm, n95h], n[(n > idle_rpm) & (n < n95h)]]))
     tq = np.interp(grid, n, t)
     trapezoid = getattr(np, "trapezoid", None) or np.trapz
