@@ -77,3 +77,26 @@ def test_strategy_parameters_reach_the_strategy(tmp_path):
     assert st.assist_acceleration is True and st.min_speed_fraction == 0.7
     sc.write_text("[strategy]\nname = 'paper'\n")
     assert load_scenario(sc).strategy.assist_acceleration is False
+
+
+def test_out_folder_problems_write_nothing(tmp_path, capsys):
+    # a target that is a folder: refused before anything is written, the old files untouched
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "kpis.json").write_text("{}")
+    (out / "timeseries.csv").mkdir()
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(out), "--no-figure"])
+    assert ei.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "timeseries.csv is a folder; nothing was written" in err and str(out) in err
+    assert len(err.splitlines()) == 1
+    assert sorted(p.name for p in out.iterdir()) == ["kpis.json", "timeseries.csv"]
+    assert (out / "kpis.json").read_text() == "{}"
+    # --out below a file
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(f / "sub"), "--no-figure"])
+    assert ei.value.code == 2
+    assert "cannot create output folder" in capsys.readouterr().err

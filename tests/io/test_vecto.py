@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -547,3 +548,19 @@ def test_retarder_loss_must_not_be_negative(paths, truck_copy):
     with pytest.raises(HatsimInputError, match=r"Retarder\.vrlm: line 2, column loss torque "
                                                r"\[Nm\]: -1 is negative"):
         vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD", "reference")
+
+
+def test_unreadable_file_is_an_input_error(paths, truck_copy, monkeypatch):
+    # (chmod 000 does not stop root, who runs CI: the OS error is raised directly)
+    fld = truck_copy / f"{JOB}.vfld"
+    real = Path.read_bytes
+
+    def read_bytes(self):
+        if self == fld:
+            raise PermissionError(13, "Permission denied")
+        return real(self)
+
+    monkeypatch.setattr(Path, "read_bytes", read_bytes)
+    with pytest.raises(HatsimInputError, match="cannot read the file: Permission denied") as e:
+        vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD", "reference")
+    assert str(fld) in str(e.value)

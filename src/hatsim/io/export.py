@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -52,7 +53,16 @@ def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]
     except OSError as exc:
         raise HatsimInputError(f"cannot create output folder: {exc.strerror}",
                                source=str(out_dir), field="--out") from None
-    tmp = Path(tempfile.mkdtemp(prefix=".hatsim-", dir=out_dir))
+    for name in writers:             # nothing is written if a target cannot be replaced
+        target = out_dir / name
+        if target.is_dir() or (target.exists() and not os.access(target, os.W_OK)):
+            raise HatsimInputError(f"{name} is {'a folder' if target.is_dir() else 'read-only'}"
+                                   "; nothing was written", source=str(out_dir), field="--out")
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".hatsim-", dir=out_dir))
+    except OSError as exc:
+        raise HatsimInputError(f"cannot write into the output folder: {exc.strerror}",
+                               source=str(out_dir), field="--out") from None
     try:
         for name, write in writers.items():
             write(tmp / name)
@@ -62,6 +72,9 @@ def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]
             (tmp / name).replace(target)
             done.append(target)
         return done
+    except OSError as exc:
+        raise HatsimInputError(f"writing the outputs failed: {exc.strerror or exc}",
+                               source=str(out_dir), field="--out") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

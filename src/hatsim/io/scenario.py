@@ -98,6 +98,8 @@ def load_scenario(path: str | Path) -> Scenario:
         raise HatsimInputError(f"not valid TOML: {exc}", source=src) from None
     except UnicodeDecodeError:
         raise HatsimInputError("not a UTF-8 text file", source=src) from None
+    except OSError as exc:
+        raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=src) from None
     bad = set(data) - TOP_KEYS
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "

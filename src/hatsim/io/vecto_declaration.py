@@ -169,7 +169,11 @@ def read_text(path: Path, missing: str = "file not found") -> str:
     path = Path(path)
     if not path.is_file():
         raise HatsimInputError(missing, source=str(path))
-    return path.read_bytes().decode("utf-8-sig", errors="replace")
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=str(path)) from None
+    return data.decode("utf-8-sig", errors="replace")
 
 
 def csv_lines(text: str):
