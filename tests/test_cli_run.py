@@ -100,3 +100,24 @@ def test_out_folder_problems_write_nothing(tmp_path, capsys):
         main(["run", str(EXAMPLE), "--out", str(f / "sub"), "--no-figure"])
     assert ei.value.code == 2
     assert "cannot create output folder" in capsys.readouterr().err
+
+
+def test_trip_that_cannot_finish_exits_2_with_the_outputs(tmp_path, capsys):
+    # a 30 % ramp the generic 40 t truck cannot climb: no trip figures, exit 2, one line
+    # saying how far it got; the written time series shows where
+    cyc = tmp_path / "Steep.vdri"
+    cyc.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n100,40,0,0\n300,40,30,0\n2000,40,0,0\n"
+                   "2100,0,0,2\n")
+    sc = tmp_path / "steep.toml"
+    sc.write_text("[route]\nkind = 'vdri'\npath = 'Steep.vdri'\n")
+    out = tmp_path / "o"
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(sc), "--out", str(out), "--json", "--no-figure"])
+    assert ei.value.code == 2
+    cap = capsys.readouterr()
+    assert cap.out == ""
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and str(sc) in err
+    assert "the trip did not complete: the truck reached 0.3" in err and "of 2.100 km" in err
+    df = pd.read_parquet(out / "timeseries.parquet")
+    assert df["distance_m"].max() < 400

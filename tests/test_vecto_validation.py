@@ -86,6 +86,7 @@ def test_cli_vecto_json_keys(vecto_dir, capsys):
 @pytest.mark.parametrize("args, text", [
     (["--loading", "half"], "--loading = 'half'"),
     (["--cycle", "/nonexistent/x.vdri"], "cycle file not found"),
+    (["--loading", "full", "--loading-kg", "1000"], "give --loading or --loading-kg, not both"),
 ])
 def test_cli_vecto_bad_input(vecto_dir, capsys, args, text):
     base = [str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"), "--cycle",

@@ -29,6 +29,19 @@ def _fail(exc: Exception) -> None:
     raise typer.Exit(code=2)
 
 
+def _fail_if_incomplete(res, source: str, out: Optional[Path]) -> None:
+    """A trip that did not reach the end gives no trip figures: exit 2, saying how far it got
+    (the time series, if written, shows where and why)."""
+    if res.kpis["completed"]:
+        return
+    where = f"; the time series in {out}/ shows where" if out is not None else ""
+    _fail(HatsimInputError(
+        f"the trip did not complete: the truck reached {res.kpis['distance_km']:.3f} of "
+        f"{res.route.length_m / 1000:.3f} km in {res.kpis['trip_time_s']:.0f} s, the time "
+        f"limit (a grade it cannot climb, or targets too slow to finish){where}",
+        source=source))
+
+
 @app.command()
 def paper(
     out: Path = typer.Option(Path("out/paper"), "--out", help="Folder for figure and CSV."),
@@ -87,6 +100,7 @@ def run(
         write_atomically(out, writers)
     except HatsimInputError as exc:
         _fail(exc)
+    _fail_if_incomplete(res, str(scenario), out)
     if json_out:
         typer.echo(dumps(res.kpis))
     else:
@@ -100,7 +114,7 @@ def run(
 def vecto(
     job: Path = typer.Argument(..., help="VECTO job file (.vecto)."),
     cycle: Path = typer.Option(..., "--cycle", help="VECTO distance cycle (.vdri)."),
-    loading: str = typer.Option("reference", help="empty, reference or full."),
+    loading: Optional[str] = typer.Option(None, help="empty, reference (default) or full."),
     loading_kg: Optional[float] = typer.Option(None, "--loading-kg", help="Payload [kg]."),
     mission: Optional[str] = typer.Option(None, help="Mission (default: from the cycle name)."),
     declaration: Optional[Path] = typer.Option(None, help="VECTO declaration tables folder."),
@@ -111,8 +125,10 @@ def vecto(
     from hatsim.io.export import dumps, timeseries_writers, write_atomically
     from hatsim.vecto_run import run_vecto
 
-    if loading not in ("empty", "reference", "full"):
+    if loading is not None and loading not in ("empty", "reference", "full"):
         _fail(HatsimInputError(f"--loading = {loading!r}: allowed empty, reference, full"))
+    if loading is not None and loading_kg is not None:
+        _fail(HatsimInputError("give --loading or --loading-kg, not both"))
     try:
         res, k, vjob = run_vecto(job, cycle, loading, loading_kg, mission, declaration)
         for note in vjob.notes:
@@ -121,6 +137,7 @@ def vecto(
             write_atomically(out, timeseries_writers(res.df, k))
     except HatsimInputError as exc:
         _fail(exc)
+    _fail_if_incomplete(res, str(cycle), out)
     if json_out:
         typer.echo(dumps(k))
     else:

@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hatsim.errors import HatsimInputError
+from pydantic import ValidationError
+
+from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.simulate import Driver, Result, SimOptions, _e, fuel_kpis, simulate
 from hatsim.vehicle import J_PER_KWH
 
@@ -41,10 +43,15 @@ def vecto_driver(job) -> Driver:
 
 
 def vecto_options(**overrides) -> SimOptions:
+    """VECTO's integration settings as :class:`SimOptions`; ``overrides`` are SimOptions
+    fields (a bad name or value is an input error)."""
     data = dict(dt_max_s=0.5, ds_max_m=2.0, rotating_inertia=True, driveline_losses="maps",
                 tyre_slip=False, clutch_loss=False, aero_trailer_share=0.5)
     data.update(overrides)
-    return SimOptions(**data)
+    try:
+        return SimOptions(**data)
+    except ValidationError as exc:
+        raise from_validation_error(exc, source="run_vecto options") from None
 
 
 def vsum_kpis(res: Result, job) -> dict:
@@ -89,26 +96,40 @@ def vsum_kpis(res: Result, job) -> dict:
     return out
 
 
-def run_vecto(job_path, cycle_path, loading: str | None = "reference",
+def run_vecto(job_path, cycle_path, loading: str | None = None,
               loading_kg: float | None = None, mission: str | None = None,
               declaration_dir=None, **option_overrides):
     """Load the job (declaration mode) and simulate it on the cycle.
+
+    ``loading`` is 'empty', 'reference' (the default) or 'full'; ``loading_kg`` a payload
+    instead (not both). ``option_overrides`` are :class:`SimOptions` fields.
 
     Returns ``(result, vsum_kpis, job)``.
     """
     from hatsim.io.vecto import load_vecto_job
 
+    for what, pth in (("job", job_path), ("cycle", cycle_path)):
+        if not isinstance(pth, (str, Path)):
+            raise HatsimInputError(f"{what}_path = {pth!r}: give the {what} file's path",
+                                   field=f"{what}_path")
+        if not Path(pth).is_file():
+            raise HatsimInputError(f"{what} file not found", source=str(pth), field=what)
     job_path = Path(job_path)
-    for what, pth in (("job", job_path), ("cycle", Path(cycle_path))):
-        if not pth.is_file():
-            raise HatsimInputError(f"{what} file not found", source=str(pth))
+    if mission is not None and not isinstance(mission, str):
+        raise HatsimInputError(f"mission = {mission!r} must be a mission name",
+                               source=str(job_path), field="mission")
+    if loading_kg is not None:
+        try:
+            loading_kg = float(loading_kg)
+        except (TypeError, ValueError):
+            raise HatsimInputError(f"loading_kg = {loading_kg!r} is not a number",
+                                   source=str(job_path), field="loading_kg") from None
+    options = vecto_options(**option_overrides)
     if declaration_dir is None:
         declaration_dir = _find_declaration(job_path)
-    job = load_vecto_job(job_path, declaration_dir, mission=mission,
-                         loading=None if loading_kg is not None else loading,
+    job = load_vecto_job(job_path, declaration_dir, mission=mission, loading=loading,
                          loading_kg=loading_kg, cycle_path=cycle_path, rrc_per_axle=False)
-    res = simulate(job.truck, job.route, "none", vecto_driver(job),
-                   vecto_options(**option_overrides))
+    res = simulate(job.truck, job.route, "none", vecto_driver(job), options)
     return res, vsum_kpis(res, job), job
 
 

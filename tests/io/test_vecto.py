@@ -564,3 +564,19 @@ def test_unreadable_file_is_an_input_error(paths, truck_copy, monkeypatch):
     with pytest.raises(HatsimInputError, match="cannot read the file: Permission denied") as e:
         vecto.load_vecto_job(truck_copy / f"{JOB}.vecto", paths["decl"], "RD", "reference")
     assert str(fld) in str(e.value)
+
+
+def test_curb_mass_against_gvw(paths, truck_copy):
+    veh = truck_copy / f"{JOB}.vveh"
+    job = truck_copy / f"{JOB}.vecto"
+    _edit_json(veh, lambda d: d["Body"].update(CurbWeight=33000))
+    with pytest.raises(HatsimInputError, match=r"CurbWeight 33000 kg \+ the standard trailer "
+                                               r"7500 kg is above MassMax 40 t") as e:
+        vecto.load_vecto_job(job, paths["decl"], "RD", "reference")
+    assert str(veh) in str(e.value)
+    # a heavy tractor: the reference loading is capped at the full one, and the run says so
+    _edit_json(veh, lambda d: d["Body"].update(CurbWeight=30000))
+    j = vecto.load_vecto_job(job, paths["decl"], "RD", "reference")
+    assert j.loading_kg == 2500.0
+    assert len(j.notes) == 1 and "reference loading 12900 kg is above the full" in j.notes[0]
+    assert vecto.load_vecto_job(paths["job"], paths["decl"], "RD", "reference").notes == ()

@@ -1160,8 +1160,19 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
                                   "e.g. --mission RegionalDelivery)" if mission is None else ""),
                                source=src, field="mission")
     mis = seg.mission(mission_name)
+    if veh.curb_mass_kg + mis.mass_extra_kg > veh.gvw_kg:
+        raise HatsimInputError(
+            f"CurbWeight {veh.curb_mass_kg:g} kg + the standard trailer {mis.mass_extra_kg:g} kg "
+            f"is above MassMax {veh.gvw_kg / 1000:g} t: no payload fits (allowed CurbWeight: up "
+            f"to {veh.gvw_kg - mis.mass_extra_kg:g} kg)", source=str(veh.path),
+            field="CurbWeight")
     loads = decl.loading_masses(veh.curb_mass_kg, mis.mass_extra_kg, mis.reference_load_kg,
                                 veh.gvw_kg)
+    load_notes = ()
+    if mis.reference_load_kg > loads["full"]:
+        load_notes = (f"the segment table's reference loading {mis.reference_load_kg:g} kg is "
+                      f"above the full loading {loads['full']:g} kg (MassMax - trailer - "
+                      "CurbWeight); hatsim runs the full loading as the reference",)
     if loading is not None and loading_kg is not None:
         raise HatsimInputError("give loading or loading_kg, not both", source=src,
                                field="loading")
@@ -1337,7 +1348,7 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
                          mass_kg=veh.curb_mass_kg + mis.mass_extra_kg, loading_kg=lk,
                          loading=loading_name),
         job_path=job_path, saved_in_declaration_mode=job.declaration_mode,
-        notes=_job_notes(job),
+        notes=_job_notes(job) + load_notes,
         files={"vehicle": veh.path, "engine": eng.path, "gearbox": gbx.path,
                "full_load": fld.path, "fuel_map": fmap.path, "axle_loss_map": axle_map.path,
                "vacc": vacc.path, **({"cycle": cycle.path} if cycle is not None else {})},
