@@ -159,3 +159,30 @@ def test_cli_engineering_mode_job_says_declaration_rules_apply(vecto_dir, tmp_pa
     assert "engineering mode" in eng_err and eng_err.startswith("hatsim: note: ")
     assert eng["notes"] and "declaration mode" in eng["notes"][0]
     assert eng["fc_map_g_per_km"] == decl["fc_map_g_per_km"]
+
+
+def test_fuel_map_outside_is_counted_and_said(vecto_dir, tmp_path, capsys):
+    # the fuel map cut to n >= 1200 rpm: below it the fuel is read on the map's edge; the
+    # time there is a KPI, a column, and a note on stderr (not a silent +66 % in FC)
+    import shutil
+
+    for f in (vecto_dir / "40t_truck").iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    vmap = tmp_path / "40t_Long_Haul_Truck.vmap"
+    lines = vmap.read_text(encoding="utf-8-sig").splitlines()
+    keep = [ln for ln in lines[1:] if float(ln.split(",")[0]) >= 1200]
+    vmap.write_text("\n".join([lines[0]] + keep) + "\n", encoding="utf-8")
+    out = {}
+    cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
+    for job in (vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
+                tmp_path / "40t_Long_Haul_Truck.vecto"):
+        with pytest.raises(SystemExit) as ei:
+            main(["vecto", str(job), "--cycle", str(cycle),
+                  "--declaration", str(vecto_dir / "declaration"), "--json"])
+        assert ei.value.code == 0
+        cap = capsys.readouterr()
+        out[job.parent == tmp_path] = json.loads(cap.out), cap.err
+    (base, base_err), (cut, cut_err) = out[False], out[True]
+    assert base_err == "" and base["fuel_map_outside_s"] < 0.01 * base["time_s"]
+    assert cut["fuel_map_outside_s"] > 0.5 * cut["time_s"]
+    assert "hatsim: note: the engine ran outside its fuel map for" in cut_err

@@ -29,6 +29,21 @@ def _fail(exc: Exception) -> None:
     raise typer.Exit(code=2)
 
 
+FUEL_MAP_NOTE_SHARE = 0.01
+"""Share of the trip time outside the fuel map above which the commands say so (a launch's
+fraction of a second above the map is normal; the KPI fuel_map_outside_s has it exactly)."""
+
+
+def _note_fuel_map(res) -> None:
+    """Say on stderr when the engine ran outside its fuel map (fuel read on the map's edge)."""
+    t_out = res.kpis.get("fuel_map_outside_s", 0.0)
+    share = t_out / max(res.kpis["trip_time_s"], 1e-9)
+    if share > FUEL_MAP_NOTE_SHARE:
+        typer.echo(f"hatsim: note: the engine ran outside its fuel map for {t_out:.1f} s "
+                   f"({share:.1%} of the trip); the fuel there is read on the map's edge "
+                   "(column fuel_map_outside of the time series)", err=True)
+
+
 def _fail_if_incomplete(res, source: str, out: Optional[Path]) -> None:
     """A trip that did not reach the end gives no trip figures: exit 2, saying how far it got
     (the time series, if written, shows where and why)."""
@@ -101,6 +116,7 @@ def run(
     except HatsimInputError as exc:
         _fail(exc)
     _fail_if_incomplete(res, str(scenario), out)
+    _note_fuel_map(res)
     if json_out:
         typer.echo(dumps(res.kpis))
     else:
@@ -138,6 +154,7 @@ def vecto(
     except HatsimInputError as exc:
         _fail(exc)
     _fail_if_incomplete(res, str(cycle), out)
+    _note_fuel_map(res)
     if json_out:
         typer.echo(dumps(k))
     else:

@@ -562,11 +562,15 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         df[c] = df[c].astype(np.int16)
     for c in BOOL_COLUMNS:
         df[c] = df[c] > 0.5
-    fuel = engine_fuel_rate_g_per_s(eng, df["engine_speed_radps"].to_numpy(),
-                                    df["engine_torque_nm"].to_numpy())
+    fuel, outside = engine_fuel_rate_g_per_s(eng, df["engine_speed_radps"].to_numpy(),
+                                             df["engine_torque_nm"].to_numpy(),
+                                             return_out_of_map=True)
     df["fuel_rate_g_per_s"] = fuel
+    # operating points outside the fuel map, where the fuel is read on its edge (FuelMap)
+    df["fuel_map_outside"] = np.asarray(outside, dtype=bool).reshape(-1)
     kpis = compute_kpis(df, truck, route)
     kpis.update(fuel_kpis(df, truck, kpis["distance_km"]))
+    kpis["fuel_map_outside_s"] = float(np.sum(df["dt_s"].to_numpy()[df["fuel_map_outside"]]))
     end_s = float(df["distance_m"].iloc[-1]) if n else 0.0
     kpis["completed"] = bool(n and end_s >= route.distance_m[-1] - 0.5)
     kpis["steps"] = int(n)

@@ -86,6 +86,7 @@ def vsum_kpis(res: Result, job) -> dict:
         "whtc_factor": job.whtc_factor,
         "mission": job.mission,
         "gear_shifts": k["gear_shifts"],
+        "fuel_map_outside_s": k["fuel_map_outside_s"],
         "completed": k["completed"],
         "job_saved_in_declaration_mode": job.saved_in_declaration_mode,
         "notes": list(job.notes),

@@ -530,6 +530,9 @@ def _edit_rows(fn):
     (f"{JOB}.vmap", _edit_rows(lambda L: [L[0]] + [f"{600 + 10 * i},{100 * i},{1000 + i}"
                                                     for i in range(6)]), "all points lie on one"),
     ("Indirect Gear.vtlm", _edit_rows(lambda L: [L[0]] + ["1000,0,5"] * 5), "given twice"),
+    ("Indirect Gear.vtlm", _edit_rows(lambda L: [L[0]] + [",".join(r.split(",")[:2] + ["5000"])
+                                                          for r in L[1:]]),
+     r"line 2, column torque loss \[Nm\]: 5000 N m is more than the largest input torque"),
 ])
 def test_component_values_are_checked(paths, truck_copy, name, edit, match):
     p = truck_copy / name

@@ -320,6 +320,13 @@ def read_vtlm(path: str | Path) -> LossMap:
     c = _read_csv(path, 3, names, min_rows=4)
     _non_negative(c, 2, names[2], " (losses are positive)")
     _scattered_points(c, names)
+    t_max = float(np.max(np.abs(c.data[:, 1])))
+    bad = np.flatnonzero(c.data[:, 2] > t_max)
+    if bad.size:
+        raise HatsimInputError(f"line {c.lines[bad[0]]}, column {names[2]}: "
+                               f"{c.data[bad[0], 2]:g} N m is more than the largest input "
+                               f"torque of the map ({t_max:g} N m)", source=str(path),
+                               field=names[2])
     return LossMap(c.data[:, 0].copy(), c.data[:, 1].copy(), c.data[:, 2].copy(), path)
 
 
