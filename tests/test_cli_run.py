@@ -121,3 +121,18 @@ def test_trip_that_cannot_finish_exits_2_with_the_outputs(tmp_path, capsys):
     assert "the trip did not complete: the truck reached 0.3" in err and "of 2.100 km" in err
     df = pd.read_parquet(out / "timeseries.parquet")
     assert df["distance_m"].max() < 400
+
+
+@pytest.mark.parametrize("args, text", [
+    (["vecto", "job.vecto", "--cycle", "c.vdri", "--loading-kg", "heavy"],
+     "Invalid value for '--loading-kg'"),
+    (["run"], "Missing argument"),
+    (["run", "x.toml", "--bogus"], "No such option: --bogus"),
+    (["bogus"], "No such command 'bogus'"),
+])
+def test_usage_errors_are_one_line_exit_2(capsys, args, text):
+    with pytest.raises(SystemExit) as ei:
+        main(args)
+    assert ei.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("hatsim: error: ") and text in err and len(err.splitlines()) == 1

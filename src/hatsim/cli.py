@@ -165,12 +165,26 @@ def vecto(
 
 
 def main(argv: Optional[list[str]] = None) -> None:
-    """Console entry point."""
+    """Console entry point. A usage error (an unknown option, a value of the wrong type)
+    is one line on stderr and exit status 2, like every other bad input."""
+    # click's UsageError (typer vendors click in recent versions; BadParameter derives from it)
+    usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
     try:
-        app(args=argv, standalone_mode=True)
+        code = app(args=argv, standalone_mode=False)
+    except usage_error as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":      # plain `hatsim`: the help
+            typer.echo(exc.format_message(), err=True)
+            sys.exit(2)
+        cmd = exc.ctx.command_path if exc.ctx is not None else "hatsim"
+        typer.echo(f"hatsim: error: {exc.format_message()} (see: {cmd} --help)", err=True)
+        sys.exit(2)
+    except typer.Abort:
+        typer.echo("hatsim: aborted", err=True)
+        sys.exit(1)
     except HatsimInputError as exc:  # pragma: no cover - commands catch their own
         typer.echo(f"hatsim: error: {exc}", err=True)
         sys.exit(2)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":  # pragma: no cover

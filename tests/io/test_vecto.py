@@ -510,6 +510,9 @@ def _edit_rows(fn):
     (f"{JOB}.vveh", _axle(0, "RRCISO", -0.0065), r"Axles\[0\]\.RRCISO = -0.0065 is outside"),
     (f"{JOB}.vveh", lambda d: d["Body"].update(CdA=-6.3), r"CdA = -6.3 is outside .*m\^2"),
     (f"{JOB}.vveh", lambda d: d["Body"].update(CurbWeight="heavy"), "CurbWeight = 'heavy'"),
+    (f"{JOB}.vveh", lambda d: d["Body"]["AxleConfig"].update(Type="6x2"),
+     r"AxleConfig.Type '6x2' has 3 axles in VECTO's segment table \(class 10\), "
+     "AxleConfig.Axles lists 2"),
     (f"{JOB}.vgbx", lambda d: d["Body"].update(TracInt="x"), "TracInt = 'x' is not a finite"),
     (f"{JOB}.vgbx", lambda d: d["Body"].update(TqReserve=None), "TqReserve = None"),
     (f"{JOB}.vgbx", lambda d: d["Body"]["Gears"][3].update(Ratio=-9.02),

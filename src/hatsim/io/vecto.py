@@ -1218,8 +1218,10 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
         inertia, _, _ = decl.wheel_data(tables, a.tyre)
         axles.append(decl.AxleTyres(s, a.rrc_iso, a.fz_iso_n, a.twin_tyres, a.tyre, inertia))
     if len(mis.truck_axle_shares) != len(veh.axles):
-        raise HatsimInputError(f"segment gives {len(mis.truck_axle_shares)} truck axle shares "
-                               f"for {len(veh.axles)} axles", source=str(tables.segment.path))
+        raise HatsimInputError(f"AxleConfig.Type {veh.axle_configuration!r} has "
+                               f"{len(mis.truck_axle_shares)} axles in VECTO's segment table "
+                               f"(class {seg.hdv_class}), AxleConfig.Axles lists "
+                               f"{len(veh.axles)}", source=str(veh.path), field="AxleConfig")
     if not mis.trailer_axle_shares:
         raise HatsimInputError(f"mission {mission_name} of class {seg.hdv_class} has no "
                                "trailer", source=str(tables.segment.path))
