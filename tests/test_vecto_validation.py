@@ -62,9 +62,10 @@ def test_grade_energy_near_zero_and_brake_energy_bounded(runs, loading):
     k, row = runs[loading]
     assert abs(k["e_grad_kwh"] - abs(float(row["Egrad [kWh]"]))) < 0.15
     # braking: within 12 % (measured +10.4 / +6.3 / +4.0 %). hatsim follows VECTO 3.0.1's
-    # driver and lands within 2 % of 3.0.1's own braking (test_vecto_301_validation.py); the
-    # stored results are VECTO 2.2's, which coasts through small target drops. The issue's
-    # 5 % is met at full only; see docs/vecto-validation.md
+    # driver; its brakes and retarder together land within 2 % of 3.0.1's
+    # (test_vecto_301_validation.py). The stored results are VECTO 2.2's, which coasts
+    # through every target drop of up to 5 km/h. The issue's 5 % is met at full only; see
+    # docs/vecto-validation.md
     assert k["e_brake_kwh"] == pytest.approx(abs(float(row["Ebrake [kWh]"])), rel=0.12)
 
 
