@@ -44,7 +44,7 @@ from hatsim.io.vecto_declaration import (AIR_DENSITY_KG_M3, CO2_PER_KG_FUEL,
                                          mission_from_cycle_name)
 from hatsim.physics.gearshift import EngineCharacteristics
 from hatsim.physics.loads import KMH_PER_MPS
-from hatsim.road import Route
+from hatsim.road import MAX_GRADE, Route
 from hatsim.vehicle import Truck, build, generic_40t
 
 __all__ = [
@@ -420,8 +420,8 @@ CYCLE_MAX_SPEED_KMH = 150.0
 CYCLE_MIN_SPEED_KMH = 1.0
 """Lowest non-zero target [km/h]; slower targets would not finish in the simulator's time
 budget (options.max_rows)."""
-CYCLE_MAX_GRADE_PCT = 30.0
-"""Steepest road grade [%], the limit of :class:`hatsim.route.Route`."""
+CYCLE_MAX_GRADE_PCT = 100.0 * MAX_GRADE
+"""Steepest road grade [%], the limit of :class:`hatsim.road.Route`."""
 CYCLE_MAX_STOP_S = 86400.0
 """Longest stop [s] (a day)."""
 
