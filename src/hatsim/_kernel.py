@@ -290,28 +290,42 @@ def axle_loads_at(P, geom, th, accel, f_aero, x3):
     return nn[0], nn[1], nn[2]
 
 
+@_inl
+def slip_spin_up_torque(f, slip_c, e0, f_e):
+    """Engine torque [N m] that spinning the drive wheels up from slip ``e0`` to the slip of
+    force ``f`` [N] takes within the step: slip_c (1/(1 - e(f)) - 1/(1 - e0)), with the
+    linear tyre e(f) = f / f_e (``f_e`` = C N2 [N]) limited to +-0.5 and slip_c = I k v / dt
+    (zero without tyre slip)."""
+    if slip_c == 0.0:
+        return 0.0
+    e = min(max(f / f_e, -0.5), 0.5)
+    return slip_c * (1.0 / (1.0 - e) - 1.0 / (1.0 - e0))
+
+
 @njit(cache=True)
 def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, ratios, wg,
-                       tg, tab, awg, atg, atab, t_ret_out, t_ret_in):
+                       tg, tab, awg, atg, atab, t_ret_out, t_ret_in, slip_c, e0, f_e):
     """Drive-axle force when the engine sits on a torque limit.
 
-    Solves g(F) = T_in(F) + I k a(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in, where
-    T_in(F) is the gearbox input torque for wheel force F (the loss tables) and t_target the
-    limit torque less the auxiliaries: the engine's flywheel (I k, k = i_axle i_gear / r)
-    takes or gives I k a as the truck accelerates. ``f_0`` is the demanded force and ``g_0``
+    Solves g(F) = T_in(F) + I k a(F) + S(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in,
+    where T_in(F) is the gearbox input torque for wheel force F (the loss tables) and t_target
+    the limit torque less the auxiliaries: the engine's flywheel (I k, k = i_axle i_gear / r)
+    takes or gives I k a as the truck accelerates, and S(F) what spinning the wheels up to the
+    slip of F takes (:func:`slip_spin_up_torque`). ``f_0`` is the demanded force and ``g_0``
     its excess over the limit. Secant steps from a lossless first guess; the tables are
     piecewise linear, so two or three evaluations of T_in suffice.
 
     Returns (F, T_in(F), axle input torque at F).
     """
     kk = P[P_AXLE_RATIO] * ratios[gear] / P[P_R2]
-    slope = 1.0 / kk + i_k / m_in
+    slope = 1.0 / kk + i_k / m_in + slip_c / f_e
     f_a = f_0
     g_a = g_0
     f_b = f_a - g_a / slope
     t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab,
                                      t_ret_out, t_ret_in)
-    g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
+    g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in + slip_spin_up_torque(f_b, slip_c, e0, f_e)
+           - t_target)
     for _it in range(6):
         if abs(g_b) < 1e-6:
             break
@@ -324,7 +338,8 @@ def solve_engine_limit(P, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear, 
         f_b = f_new
         t_in, t_ax = tractor_engine_side(P, f_b, v_t2, gear, ratios, wg, tg, tab, awg, atg,
                                          atab, t_ret_out, t_ret_in)
-        g_b = t_in + i_k * (f_b + f3 - f_res) / m_in - t_target
+        g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
+               + slip_spin_up_torque(f_b, slip_c, e0, f_e) - t_target)
     return f_b, t_in, t_ax
 
 
@@ -678,6 +693,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     t_next_check = 0.0
     shift_left = 0.0
     shift_target = gear
+    shift_frac = 0.0
     stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
     stop_done = -1       # index of the last stop served
     if stand_left > 0:
@@ -854,6 +870,11 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         v_t3 = wheel_tangential_speed(v_mid, e3)
         f3_max, f3_brk = em_limits(P, v_t3)
         f3_lim_trac = P[P_MU3] * n3
+        if slip_on and f3_max > 0.0:
+            # driving at its limit the motor turns faster by the slip that force builds: its
+            # power limit holds at the wheel's mean speed over the step
+            e_hi = min(max(linear_slip(min(f3_max, f3_lim_trac), n3, P[P_CS3]), e3), 0.5)
+            f3_max = em_limits(P, wheel_tangential_speed(v_mid, 0.5 * (e3 + e_hi)))[0]
         trac = 0
         f3_hi = min(f3_max, f3_lim_trac)
         f3_lo = -min(f3_brk, f3_lim_trac)
@@ -924,10 +945,9 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 a_t = min(max(v_upper, e_b) - v, 0.0) / dt if v > max(v_upper, e_b) else 0.0
                 a_t = min(a_t, a_hi)
                 f_brake = service_brake_force(f2 + f3, f_res, m_in, a_t)
-            w_goal = w_ax * ratios[shift_target]
-            frac = min(dt / shift_left, 1.0)
-            w_e_new = w_e + (w_goal - w_e) * frac
-            w_e_new = max(w_e_new, P[P_W_IDLE])
+            # the engine speed moves towards the new gear's; the goal is taken at the end of
+            # the step (below, once the step's acceleration is known)
+            shift_frac = min(dt / shift_left, 1.0)
             shift_left -= dt
             if shift_left <= 1e-9:
                 shift_left = 0.0
@@ -946,27 +966,79 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             else:
                 clutch = 2
                 w_e_new = w_in
-            # engine limits at the engine speed, minus aux and flywheel (I dw/dt)
-            k_fly = 0.0 if slipping else ia * ratios[gear] / r2
-            t_full = curve_torque(w_e_new, fl_w, fl_t)
+            # engine limits at the step's mean engine speed, minus aux and flywheel (I dw/dt):
+            # I k a / (1 - e) as the truck accelerates (k = i_axle i_gear / r, V_t = V/(1 - e)),
+            # plus what spinning the engine up to the slip speed, or to the drive wheels' new
+            # slip (from the demanded force), takes within the step
+            slip_c = 0.0
+            t_sync = 0.0
+            f_e = P[P_CS2] * max(n2, 1.0)
+            if slipping:
+                # the engine runs up to the slip speed, or to the gearbox input's should that
+                # pass it within the step (the clutch then locks)
+                w_end = max(w_e_new, wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2)
+                            / r2 * ia * ratios[gear])
+                w_chk = 0.5 * (w_e + w_end)
+                k_fly = 0.0
+                t_fly0 = I_e * (w_end - w_e) / dt
+            else:
+                # at the acceleration the truck has had (up to the command): near full load
+                # it is what the limit gives, so the curve is read where the step will be
+                # (the engine's mean speed: from its own speed to the gearbox input's at the end)
+                a_est = min(max(a_prev, 0.0), a_cmd) if a_cmd > 0.0 else a_cmd
+                w_chk = 0.5 * (w_e + wheel_tangential_speed(max(v + a_est * dt, 0.0), e2) / r2
+                               * ia * ratios[gear])
+                k_fly = ia * ratios[gear] / r2 / (1.0 - e2)
+                if slip_on:
+                    slip_c = I_e * ia * ratios[gear] / r2 * v_mid / dt
+                f2_adh = P[P_MU2] * n2          # the slip the demanded force can build
+                # the engine catches up with the gearbox input where the clutch has just
+                # closed (from the slip speed); zero once it turns with it
+                t_sync = I_e * (wheel_tangential_speed(v, e2) / r2 * ia * ratios[gear]
+                                - w_e) / dt
+                t_fly0 = t_sync + slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh),
+                                                      slip_c, e2, f_e)
+            t_full = curve_torque(w_chk, fl_w, fl_t)
             if pt1_on:
-                t_full = dynamic_full_load_torque(t_full, w_e_new, p_prev, dt_prev, pt1_w,
+                t_full = dynamic_full_load_torque(t_full, w_chk, p_prev, dt_prev, pt1_w,
                                                   pt1_tau, p_fl_idle)
-            t_drag = curve_torque(w_e_new, dr_w, dr_t)
-            t_aux = p_aux / max(w_e_new, 1.0)
-            t_fly_cmd = I_e * k_fly * a_cmd
+            t_drag = curve_torque(w_chk, dr_w, dr_t)
+            t_aux = p_aux / max(w_chk, 1.0)
+            t_fly_cmd = I_e * k_fly * a_cmd + t_fly0
             t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
                                                 awg, atg, atab, t_ret_out, t_ret_in)
             t_e = t_in + t_aux + t_fly_cmd
             f2 = f2_req
             if t_e > t_full or t_e < t_drag:
                 t_lim = t_full if t_e > t_full else t_drag
-                f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim, t_lim - t_aux,
-                                                       I_e * k_fly, m_in, f3, f_res, v_t2, gear,
-                                                       ratios, wg, tg, tab, awg, atg, atab,
-                                                       t_ret_out, t_ret_in)
+                # the run-up to the slip speed or the gearbox's is fixed; the wheel slip's
+                # follows the force (inside the solve)
+                t_fix = t_fly0 if slipping else t_sync
+                f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim,
+                                                       t_lim - t_aux - t_fix, I_e * k_fly, m_in,
+                                                       f3, f_res, v_t2, gear, ratios, wg, tg, tab,
+                                                       awg, atg, atab, t_ret_out, t_ret_in,
+                                                       slip_c, e2, f_e)
                 if t_lim == t_full:
                     limited = 1
+                    if not slipping:
+                        # the full load at the mean speed the limited acceleration gives (the
+                        # first evaluation took the commanded one; the curve may be steep)
+                        a_lim = (f2 + f3 - f_res) / m_in
+                        w_chk2 = 0.5 * (w_e + wheel_tangential_speed(max(v + a_lim * dt, 0.0),
+                                                                      e2) / r2 * ia * ratios[gear])
+                        t_full2 = curve_torque(w_chk2, fl_w, fl_t)
+                        if pt1_on:
+                            t_full2 = dynamic_full_load_torque(t_full2, w_chk2, p_prev, dt_prev,
+                                                               pt1_w, pt1_tau, p_fl_idle)
+                        if abs(t_full2 - t_full) > 1e-4 * t_full:
+                            t_aux2 = p_aux / max(w_chk2, 1.0)
+                            g2 = t_in + t_aux2 + I_e * k_fly * a_lim + t_sync + \
+                                slip_spin_up_torque(f2, slip_c, e2, f_e) - t_full2
+                            f2, t_in, t_ax_in = solve_engine_limit(
+                                P, f2, g2, t_full2 - t_aux2 - t_sync, I_e * k_fly, m_in, f3,
+                                f_res, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab,
+                                t_ret_out, t_ret_in, slip_c, e2, f_e)
                 else:
                     # engine on its drag curve: coast, or brake for the rest
                     a_coast = (f2 + f3 - f_res) / m_in
@@ -1036,18 +1108,29 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         vbar = 0.5 * (v + v2)
         ds = vbar * dt
 
-        # slip update (explicit, for the next step)
+        # slip update (explicit: the step's forces give the slip at its end); the wheels'
+        # mean tangential speed is the mean of their start and end speeds, so that with the
+        # clutch closed the gearbox input's mean speed is the engine's
+        e2_0 = e2
+        e3_0 = e3
         if slip_on:
             e2 = linear_slip(f2, n2, P[P_CS2])
             e3 = linear_slip(f3, n3, P[P_CS3])
             e2 = min(max(e2, -0.5), 0.5)
             e3 = min(max(e3, -0.5), 0.5)
-        vb_t2 = wheel_tangential_speed(vbar, e2)
-        vb_t3 = wheel_tangential_speed(vbar, e3)
+        vb_t2 = 0.5 * (wheel_tangential_speed(v, e2_0) + wheel_tangential_speed(v2, e2))
+        vb_t3 = 0.5 * (wheel_tangential_speed(v, e3_0) + wheel_tangential_speed(v2, e3))
         # powers over the step (at the step-mean speed)
         w_wheel2 = vb_t2 / r2
         w_axin = w_wheel2 * ia
         w_in_m = w_axin * ratios[gear]
+        # the engine's speed state is its end-of-step speed, so that its step mean
+        # (w_e + w_e_new)/2 is the gearbox input's mean speed with the clutch closed and the
+        # flywheel power I (w_e_new^2 - w_e^2)/(2 dt) is I w a k, as the limits assumed
+        w_ax_end = wheel_tangential_speed(v2, e2) / r2 * ia
+        if in_shift:
+            w_e_new = max(w_e + (w_ax_end * ratios[shift_target] - w_e) * shift_frac,
+                          P[P_W_IDLE])
         if clutch == 0 or in_shift:
             # only a secondary retarder turns: the wheels drive it through the axle
             t_r = retarder_torque(P, w_axin, ret_w, ret_t) if f2 < 0.0 else 0.0
@@ -1066,18 +1149,19 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 p_lret = 0.0
             p_lgb = t_in * w_in_m - t_ax_in * w_axin - p_lret
             if clutch == 1:
-                w_e_new = P[P_W_SLIP]
+                # slipping at the slip speed; locked once the gearbox input has passed it
+                w_e_new = max(P[P_W_SLIP], w_ax_end * ratios[gear])
                 # a slipping clutch dissipates T (w_engine - w_gearbox) while it drives; with
                 # drag torque (braking towards a stop) it is taken as power-conserving, as in
                 # VECTO, rather than as a negative loss
                 if P[P_CLUTCH_LOSS] > 0 and t_in > 0.0:
-                    p_clutch_in = t_in * w_e_new
+                    p_clutch_in = t_in * 0.5 * (w_e + w_e_new)    # at the engine's mean speed
                     p_lcl = p_clutch_in - t_in * w_in_m
                 else:
                     p_clutch_in = t_in * w_in_m
                     p_lcl = 0.0
             else:
-                w_e_new = w_in_m
+                w_e_new = w_ax_end * ratios[gear]
                 p_clutch_in = t_in * w_in_m
                 p_lcl = 0.0
         w_bar_e = 0.5 * (w_e + w_e_new)

@@ -466,9 +466,10 @@ def test_retarder_drag_losses_balance_and_follow_the_map(position):
     from hatsim.physics.loads import wheel_tangential_speed
 
     v = df["speed_mps"].to_numpy()
-    x = df["distance_m"].to_numpy()
-    v_bar = np.diff(np.concatenate([[0.0], x])) / df["dt_s"].to_numpy()   # step means
-    v_t = wheel_tangential_speed(v_bar, df["slip_drive"].to_numpy())
+    e = df["slip_drive"].to_numpy()
+    # the wheels' step-mean tangential speed: the mean of its start and end (end slip e)
+    v_t_end = wheel_tangential_speed(v, e)
+    v_t = 0.5 * (np.concatenate([[0.0], v_t_end[:-1]]) + v_t_end)
     r = rt.tyres_drive.rolling_radius_m
     w_cardan = v_t / r * rt.driveline.axle_ratio
     ratios = np.array([g.ratio for g in rt.driveline.gears])
@@ -552,8 +553,41 @@ def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
                    Driver(cruise_speed_mps=60 / 3.6))
     assert res.kpis["completed"]
     assert res.kpis["gear_shifts"] <= 30
-    # static full load 553 s; with the PT1 full load the truck holds gear 4 near 1900 rpm on
-    # 12 % (a landing in 5 would, while the engine rebuilds its power, fall into 5's
-    # downshift zone): 630 s
+    # 12 %: static full load 531 s, with the PT1 full load 553 s (mostly in gear 5; 630 s in
+    # gear 4 before the engine limits were read at the step's mean speed)
     assert res.kpis["trip_time_s"] < 700
     _assert_no_hunting(res.df)
+
+
+@pytest.mark.parametrize("slip", [True, False])
+@pytest.mark.parametrize("dt_max", [0.5, 2.0])
+def test_engine_and_motor_stay_within_their_limits(slip, dt_max):
+    # the engine's torque at its step-mean speed never rises above the full-load curve and
+    # the motor's shaft power never above its rating: the limits are read where the step
+    # ends up (the mean speed the limited acceleration gives) and include what spinning the
+    # engine up (to the slip speed at launch, to the drive wheels' new slip) takes. Before,
+    # the step after each upshift showed up to +8 % (358 kW on a 350 kW engine) and the motor
+    # 304 kW of 300. Launches, shifts, stops and hills; motor assisting accelerations too
+    from hatsim.physics.engine import full_load_torque
+    from hatsim.simulate import PaperStrategy
+
+    truck = preset("generic_40t")
+    s = np.linspace(0.0, 12000.0, 121)
+    stop = np.zeros_like(s)
+    stop[40] = stop[80] = 10.0
+    route = Route.from_grade(s, 0.04 * np.sin(s / 700.0), stop_s=stop)
+    res = simulate(truck, route, PaperStrategy(assist_acceleration=True),
+                   Driver(cruise_speed_mps=80 / 3.6),
+                   SimOptions(tyre_slip=slip, dt_max_s=dt_max))
+    assert res.kpis["completed"]
+    assert abs(res.kpis["energy_balance_residual"]) < 1e-9
+    df = res.df
+    on = df["clutch"].to_numpy() > 0
+    ratio = (df["engine_torque_nm"].to_numpy()
+             / full_load_torque(truck.engine, df["engine_speed_radps"].to_numpy()))
+    # measured max: 1.0000 without slip; with slip 1.006 (0.5 s) and 1.017 (2 s) in 1-3 steps
+    assert np.max(ratio[on]) < (1.02 if slip else 1.001)
+    assert np.mean(ratio[on] > 1.001) < 1e-3
+    p_em = np.abs(df["em_power_w"].to_numpy())
+    assert p_em.max() <= truck.eaxle.max_power_w * 1.0005
+    assert p_em.max() > 0.9 * truck.eaxle.max_power_w          # the motor did reach its limit

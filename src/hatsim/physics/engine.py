@@ -194,6 +194,11 @@ def _as_output(x):
     return x.item() if np.ndim(x) == 0 else x
 
 
+EDGE_TOLERANCE = 1e-4
+"""A point less than this share of the map's torque range beyond its edge (an engine on its
+full-load curve, to the solver's round-off) is read on the edge without being flagged."""
+
+
 class FuelMap:
     """Stationary fuel map, interpolated on its Delaunay triangulation as VECTO does.
 
@@ -212,8 +217,8 @@ class FuelMap:
        the map's speed range, then the torque to the map's torque range at that speed (the
        nearest in-map point along the torque axis: the map's upper edge or the full-load
        curve, whichever is lower, above; the lowest map torque below), and the fuel is read
-       there. :meth:`lookup` reports which points were clamped so a simulation can count
-       and report them; ``strict=True`` raises :class:`FuelMapRangeError` naming the first
+       there. :meth:`lookup` reports which points were clamped (beyond
+       :data:`EDGE_TOLERANCE` of the torque range) so a simulation can count and report them; ``strict=True`` raises :class:`FuelMapRangeError` naming the first
        such point instead. VECTO itself returns NaN there, which makes its whole cycle
        total NaN ([1]_, Sect. 5.1).
 
@@ -348,7 +353,7 @@ class FuelMap:
                 pad = 1e-9 * (hi - lo)
                 t_c = np.clip(t[m], lo + pad, hi - pad)
                 moved = ((np.abs(n_c - n[m]) > 1e-6)
-                         | (np.abs(t_c - t[m]) > 1e-6 * self._torque_scale))
+                         | (np.abs(t_c - t[m]) > EDGE_TOLERANCE * self._torque_scale))
                 v2 = delaunay_linear(self._tri, self._values, np.column_stack([t_c, n_c]),
                                      tol=1e-6)
                 still = np.isnan(v2)
