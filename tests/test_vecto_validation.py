@@ -163,15 +163,15 @@ def test_cli_engineering_mode_job_says_declaration_rules_apply(vecto_dir, tmp_pa
 
 
 def test_fuel_map_outside_is_counted_and_said(vecto_dir, tmp_path, capsys):
-    # the fuel map cut to n >= 1200 rpm: below it the fuel is read on the map's edge; the
-    # time there is a KPI, a column, and a note on stderr (not a silent +66 % in FC)
+    # the fuel map cut to T <= 1200 N m: above it the fuel is read on the map's edge; the
+    # time there is a KPI, a column, and a note on stderr, not a silently low FC
     import shutil
 
     for f in (vecto_dir / "40t_truck").iterdir():
         shutil.copy(f, tmp_path / f.name)
     vmap = tmp_path / "40t_Long_Haul_Truck.vmap"
     lines = vmap.read_text(encoding="utf-8-sig").splitlines()
-    keep = [ln for ln in lines[1:] if float(ln.split(",")[0]) >= 1200]
+    keep = [ln for ln in lines[1:] if float(ln.split(",")[1]) <= 1200]
     vmap.write_text("\n".join([lines[0]] + keep) + "\n", encoding="utf-8")
     out = {}
     cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
@@ -185,5 +185,6 @@ def test_fuel_map_outside_is_counted_and_said(vecto_dir, tmp_path, capsys):
         out[job.parent == tmp_path] = json.loads(cap.out), cap.err
     (base, base_err), (cut, cut_err) = out[False], out[True]
     assert base_err == "" and base["fuel_map_outside_s"] < 0.01 * base["time_s"]
-    assert cut["fuel_map_outside_s"] > 0.5 * cut["time_s"]
+    assert cut["fuel_map_outside_s"] > 0.05 * cut["time_s"]
+    assert cut["fc_map_g_per_km"] < base["fc_map_g_per_km"]
     assert "hatsim: note: the engine ran outside its fuel map for" in cut_err

@@ -57,6 +57,12 @@ def _fail_if_incomplete(res, source: str, out: Optional[Path]) -> None:
         source=source))
 
 
+PAPER_OPTIONS = {"speed_kmh": "--speed-kmh", "grade_limit": "--grade-limit",
+                 "ramp_length_m": "--ramp-length-m", "flat_lengths_m": "--flat-m",
+                 "preset": "--preset"}
+"""The paper command's option for each field an error may name."""
+
+
 @app.command()
 def paper(
     out: Path = typer.Option(Path("out/paper"), "--out", help="Folder for figure and CSV."),
@@ -76,7 +82,13 @@ def paper(
                         ramp_length_m=ramp_length_m, flat_lengths_m=(flat_m,) * 3,
                         out_dir=None if no_files else out)
     except HatsimInputError as exc:
-        _fail(exc)
+        option = PAPER_OPTIONS.get(exc.field or "")
+        _fail(HatsimInputError(f"{option}: {exc}") if option else exc)
+    from hatsim.paper import over_rating_note
+
+    note = over_rating_note(res.kpis)
+    if note:
+        typer.echo(f"hatsim: note: {note}", err=True)
     from hatsim.io.export import dumps
 
     if json_out:
@@ -106,7 +118,10 @@ def run(
 
     try:
         sc = load_scenario(scenario)
-        res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
+        try:
+            res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
+        except HatsimInputError as exc:       # what only the whole scenario shows
+            raise HatsimInputError(str(exc), source=str(scenario), field=exc.field) from None
         writers = timeseries_writers(res.df, res.kpis)
         if figure:
             from hatsim.report.figures import timeseries_figure

@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from hatsim.errors import HatsimInputError
 from hatsim.quasistatic import QuasiStaticResult, run_quasistatic
 from hatsim.road import paper_profile, paper_segments
-from hatsim.vehicle import preset
+from hatsim.vehicle import RPM_TO_RADPS, preset
 
 PAPER_PEAK_KW = 280.0
 """Peak trailer-axle power the paper reports on the hill (375 hp)."""
@@ -35,6 +37,11 @@ def reproduce(preset_name: str = "cob2021", speed_kmh: float = 80.0, grade_limit
     res.kpis["peak_error_pct"] = 100.0 * (res.kpis["peak_em_power_kw"] / PAPER_PEAK_KW - 1.0)
     res.kpis["preset"] = preset_name
     res.kpis["ramp_length_m"] = ramp_length_m
+    # the constant-speed model has no component limits (the paper's has none): the ratings,
+    # to set the demand against
+    fl = np.asarray(truck.engine.full_load, float)
+    res.kpis["engine_rated_power_kw"] = float(np.max(fl[:, 0] * RPM_TO_RADPS * fl[:, 1])) / 1e3
+    res.kpis["em_rated_power_kw"] = truck.eaxle.max_power_w / 1e3
     if out_dir is not None:
         from hatsim.io.export import write_atomically
         from hatsim.report.figures import paper_figure
@@ -47,6 +54,18 @@ def reproduce(preset_name: str = "cob2021", speed_kmh: float = 80.0, grade_limit
     return res
 
 
+def over_rating_note(k: dict) -> str | None:
+    """What the constant-speed demand asks beyond the preset's ratings, or None."""
+    over = [f"{what} {k[key]:.0f} kW of a {k[rated]:.0f} kW rating"
+            for what, key, rated in (("the engine", "engine_power_kw", "engine_rated_power_kw"),
+                                     ("the e-axle", "peak_em_power_kw", "em_rated_power_kw"))
+            if k[key] > k[rated] * 1.001]
+    if not over:
+        return None
+    return ("the paper's constant-speed model has no component limits (as in the paper): this "
+            f"road at {k['speed_kmh']:g} km/h asks " + " and ".join(over))
+
+
 def table(k: dict) -> str:
     """A plain-text table of the reproduction."""
     rows = [
@@ -55,10 +74,12 @@ def table(k: dict) -> str:
         ("steepest grade", f"{100 * k['max_grade']:.2f}", "%"),
         ("hill height", f"{k['hill_height_m']:.1f}", "m"),
         ("engine power (flat road, Eq. 7/14)", f"{k['engine_power_kw']:.1f}", "kW"),
+        ("  engine rating (preset)", f"{k['engine_rated_power_kw']:.1f}", "kW"),
         ("peak e-axle power at the wheels (Eq. 13)", f"{k['peak_em_wheel_power_kw']:.1f}", "kW"),
         ("peak e-axle motor power", f"{k['peak_em_power_kw']:.1f}", "kW"),
         ("  paper (Fig. 4)", f"{k['paper_peak_kw']:.0f}", "kW"),
         ("  difference", f"{k['peak_error_pct']:+.2f}", "%"),
+        ("  e-axle rating (preset)", f"{k['em_rated_power_kw']:.1f}", "kW"),
         ("lowest e-axle motor power (downhill)", f"{k['min_em_power_kw']:.1f}", "kW"),
         ("peak trailer-axle torque (wheels)", f"{k['peak_trailer_torque_nm']:.0f}", "N m"),
         ("  per wheel", f"{k['peak_trailer_torque_per_wheel_nm']:.0f}", "N m"),

@@ -8,6 +8,7 @@ speed limit hold from the left sample (as in VECTO's distance cycles); the eleva
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +17,8 @@ from hatsim.errors import HatsimInputError
 
 MAX_GRADE = 0.30
 """Largest grade hatsim accepts anywhere (30 %)."""
+MAX_SAMPLES = 10_000_000
+"""Most samples a generated road may have (10 000 km at 1 m)."""
 
 
 @dataclass(frozen=True)
@@ -45,14 +48,26 @@ class Route:
     name: str = "route"
 
     def __post_init__(self):
-        s = np.asarray(self.distance_m, dtype=float)
-        n = s.size
         src = f"route {self.name!r}"
+
+        def floats(name, value):
+            try:
+                a = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise HatsimInputError(f"{name} must be numbers", source=src,
+                                       field=name) from None
+            if a.ndim != 1:
+                raise HatsimInputError(f"{name} must be a 1-D array, not of shape {a.shape}",
+                                       source=src, field=name)
+            return a
+
+        s = floats("distance_m", self.distance_m)
+        n = s.size
         if n < 2:
             raise HatsimInputError("needs at least 2 samples", source=src, field="distance_m")
 
         def arr(name, value, default):
-            a = np.full(n, default, dtype=float) if value is None else np.asarray(value, float)
+            a = np.full(n, default, dtype=float) if value is None else floats(name, value)
             if a.shape != (n,):
                 raise HatsimInputError(f"{name} has {a.size} values for {n} distances",
                                        source=src, field=name)
@@ -67,20 +82,33 @@ class Route:
             raise HatsimInputError(f"distance_m must be finite and strictly increasing "
                                    f"(sample {i + 1}: {s[min(i + 1, n - 1)]!r})",
                                    source=src, field="distance_m")
+        bad = np.flatnonzero(~np.isfinite(z))
+        if bad.size:
+            raise HatsimInputError(f"elevation_m = {float(z[bad[0]])!r} at {s[bad[0]]:g} m is "
+                                   "not a finite number", source=src, field="elevation_m")
+        # the simulation reads the slope of the elevation while moving: it must be a road too
+        slope = np.diff(z) / np.diff(s)
+        bad = np.flatnonzero(np.abs(slope) > MAX_GRADE * (1 + 1e-9))
+        if bad.size:
+            raise HatsimInputError(f"elevation_m rises {z[bad[0] + 1] - z[bad[0]]:g} m over the "
+                                   f"{s[bad[0] + 1] - s[bad[0]]:g} m from {s[bad[0]]:g} m, a slope "
+                                   f"of {slope[bad[0]]:.3g}, outside the allowed range "
+                                   f"[-{MAX_GRADE:g}, {MAX_GRADE:g}]", source=src,
+                                   field="elevation_m")
         bad = np.flatnonzero(~np.isfinite(gr) | (np.abs(gr) > MAX_GRADE))
         if bad.size:
-            raise HatsimInputError(f"grade = {gr[bad[0]]!r} at {s[bad[0]]:g} m is outside the "
-                                   f"allowed range [-{MAX_GRADE:g}, {MAX_GRADE:g}]",
+            raise HatsimInputError(f"grade = {float(gr[bad[0]])!r} at {s[bad[0]]:g} m is outside "
+                                   f"the allowed range [-{MAX_GRADE:g}, {MAX_GRADE:g}]",
                                    source=src, field="grade")
         bad = np.flatnonzero(np.isnan(vl) | (vl < 0))
         if bad.size:
-            raise HatsimInputError(f"speed_limit_mps = {vl[bad[0]]!r} at {s[bad[0]]:g} m is "
+            raise HatsimInputError(f"speed_limit_mps = {float(vl[bad[0]])!r} at {s[bad[0]]:g} m is "
                                    "outside the allowed range [0, inf]", source=src,
                                    field="speed_limit_mps")
         bad = np.flatnonzero(~np.isfinite(st) | (st < 0))
         if bad.size:
-            raise HatsimInputError(f"stop_s = {st[bad[0]]!r} at {s[bad[0]]:g} m is outside the "
-                                   "allowed range [0, inf)", source=src, field="stop_s")
+            raise HatsimInputError(f"stop_s = {float(st[bad[0]])!r} at {s[bad[0]]:g} m is outside "
+                                   "the allowed range [0, inf)", source=src, field="stop_s")
         for name, a in (("distance_m", s), ("elevation_m", z), ("grade", gr),
                         ("speed_limit_mps", vl), ("stop_s", st)):
             a.setflags(write=False)
@@ -142,6 +170,18 @@ def paper_profile(*, ramp_length_m: float = math.pi * 1000.0,
     step_m : float
         Sample spacing [m].
     """
+    for name, v in (("ramp_length_m", ramp_length_m), ("grade_limit", grade_limit),
+                    ("step_m", step_m)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise HatsimInputError(f"{name} = {v!r} must be a number", field=name)
+    if isinstance(flat_lengths_m, (str, bytes)) or not hasattr(flat_lengths_m, "__len__") or \
+            any(isinstance(f, bool) or not isinstance(f, numbers.Real) for f in flat_lengths_m):
+        raise HatsimInputError(f"flat_lengths_m = {flat_lengths_m!r} must be three lengths in "
+                               "[0, inf)", field="flat_lengths_m")
+    if speed_limit_mps is not None and (isinstance(speed_limit_mps, bool) or not isinstance(
+            speed_limit_mps, numbers.Real)):
+        raise HatsimInputError(f"speed_limit_mps = {speed_limit_mps!r} must be a number",
+                               field="speed_limit_mps")
     if not (0 < grade_limit <= MAX_GRADE):
         raise HatsimInputError(f"grade_limit = {grade_limit!r} is outside the allowed range "
                                f"(0, {MAX_GRADE:g}]", field="grade_limit")
@@ -154,6 +194,15 @@ def paper_profile(*, ramp_length_m: float = math.pi * 1000.0,
     if not (0 < step_m <= 100):
         raise HatsimInputError(f"step_m = {step_m!r} is outside the allowed range (0, 100]",
                                field="step_m")
+    if ramp_length_m < 10 * step_m:
+        raise HatsimInputError(f"ramp_length_m = {ramp_length_m!r} is shorter than 10 steps of "
+                               f"step_m = {step_m!r}: the hill would not be resolved",
+                               field="ramp_length_m")
+    total_m = sum(flat_lengths_m) + 2 * ramp_length_m
+    if total_m / step_m > MAX_SAMPLES:
+        raise HatsimInputError(f"the road ({total_m:g} m at step_m = {step_m:g}) would need "
+                               f"{total_m / step_m:.3g} samples, more than {MAX_SAMPLES:g}: "
+                               "shorten it or raise step_m", field="ramp_length_m")
     f1, f2, f3 = flat_lengths_m
     L = ramp_length_m
     amp = grade_limit * L / math.pi

@@ -33,11 +33,11 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, model_validator
 
 from hatsim import _kernel as K
 from hatsim.errors import HatsimInputError, from_validation_error
@@ -49,8 +49,8 @@ from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
 from hatsim.physics.gearshift import engine_characteristics
 from hatsim.quasistatic import cd_area_curve
 from hatsim.road import Route
-from hatsim.vehicle import (J_PER_KWH, RPM_TO_RADPS, Driveline, Model, NonNegative, Positive,
-                            Truck, bounded, generic_engine)
+from hatsim.vehicle import (J_PER_KWH, RPM_TO_RADPS, Driveline, Model, NonNegative, StrictBool,
+                            Truck, bounded, bounded_int, generic_engine)
 
 # Acceleration limits against speed of a heavy truck: VECTO's declaration-mode Truck.vacc
 # (VECTO 3.0.1, EUPL; shared/data/vecto/declaration/VACC/Truck.vacc): v [km/h], a_max, a_min.
@@ -58,18 +58,24 @@ DEFAULT_ACCEL_KMH = ((0.0, 1.0, -1.0), (25.0, 1.0, -1.0), (50.0, 0.642857143, -1
                      (60.0, 0.5, -0.5), (120.0, 0.5, -0.5))
 
 
+MIN_TARGET_SPEED_MPS = 1.0 / 3.6
+"""A route must ask for at least this speed somewhere [m/s]."""
+
+
 class Driver(Model):
     """The driver: cruise speed, acceleration limits, PI gains, look-ahead and overspeed."""
 
     cruise_speed_mps: bounded(0, 60, lo_open=True) = 80 / 3.6
-    accel_table: list[tuple[NonNegative, Positive, Annotated[float, Field(lt=0)]]] = Field(
+    accel_table: list[tuple[bounded(0, 100), bounded(0, 10, lo_open=True),
+                            bounded(-20, 0, hi_open=True)]] = Field(
         default_factory=lambda: [(v / 3.6, a, d) for v, a, d in DEFAULT_ACCEL_KMH])
-    """[(speed_mps, a_max_mps2 > 0, a_min_mps2 < 0), ...], linear in speed, constant outside."""
+    """[(speed_mps, a_max_mps2 > 0, a_min_mps2 < 0), ...], linear in speed, constant outside;
+    speeds strictly increasing."""
     kp_per_s: bounded(0, 20) = 2.0
     """Proportional gain: acceleration per speed error [1/s]."""
     ki_per_s2: bounded(0, 10) = 0.05
     """Integral gain [1/s^2]; the integrator is frozen while the command is saturated."""
-    lookahead_coasting: bool = True
+    lookahead_coasting: StrictBool = True
     lookahead_decel_mps2: bounded(0.05, 3) = 0.5
     lookahead_min_speed_mps: NonNegative = 50 / 3.6
     overspeed_mps: bounded(0, 10) = 5 / 3.6
@@ -85,6 +91,15 @@ class Driver(Model):
     stop_clutch_speed_mps: bounded(0, 10) = 10 / 3.6
     """Below this speed while braking, the clutch opens once the engine would stall."""
 
+    @model_validator(mode="after")
+    def _table(self):
+        v = [row[0] for row in self.accel_table]
+        if not v:
+            raise ValueError("driver.accel_table needs at least one row")
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError("driver.accel_table speeds must increase from row to row")
+        return self
+
 
 class SimOptions(Model):
     """Numerical and modelling switches."""
@@ -93,16 +108,16 @@ class SimOptions(Model):
     """Longest time step [s]."""
     ds_max_m: bounded(0.01, 50) = 2.0
     """Longest distance step [m]: dt = min(dt_max, ds_max / v)."""
-    rotating_inertia: bool = True
+    rotating_inertia: StrictBool = True
     """Include the wheels' and engine's rotating inertia (the paper's Q_i)."""
     driveline_losses: Literal["maps", "paper"] = "maps"
     """'maps': per-gear and axle efficiencies or loss maps (the paper's Q_m); 'paper': the
     constant eta_cx (gearbox) and eta_diff (differential) of Eq. 7."""
-    tyre_slip: bool = True
+    tyre_slip: StrictBool = True
     """Longitudinal tyre slip from the slip stiffness (Eq. 12 with a variable e)."""
-    clutch_loss: bool = True
+    clutch_loss: StrictBool = True
     """Launch clutch slip dissipates T (w_engine - w_gearbox); False conserves power (VECTO)."""
-    dynamic_full_load: bool = True
+    dynamic_full_load: StrictBool = True
     """Limit the engine to its dynamic (PT1) full load when ``engine.pt1_time_constant`` is
     given (VECTO notes, Sect. 4.2); False: the stationary full load at once."""
     aero_trailer_share: bounded(0, 1) = 0.5
@@ -111,7 +126,7 @@ class SimOptions(Model):
     emergency shifts at the engine's speed limits are checked every step)."""
     min_shift_interval_s: bounded(0, 20) | None = None
     """Overrides the driveline's minimum time between shift starts when given [s]."""
-    max_rows: Annotated[int, Field(ge=1000, le=50_000_000)] = 5_000_000
+    max_rows: bounded_int(1000, 50_000_000) = 5_000_000
 
 
 # -------------------------------------------------------------------------------------------
@@ -194,6 +209,9 @@ class PlannedForce(Strategy):
         if s.ndim != 1 or s.shape != f.shape or s.size < 2 or np.any(np.diff(s) <= 0):
             raise HatsimInputError("plan needs matching 1-D distance_m (strictly increasing) "
                                    "and force_n arrays of at least 2 points", field="plan")
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(f))):
+            raise HatsimInputError("plan distance_m and force_n must be finite numbers",
+                                   field="plan")
         self.s, self.f = s, f
 
     def prepare(self, truck, route, driver, options):
@@ -480,11 +498,22 @@ def build_kernel_inputs(truck: Truck, route: Route, strategy: Strategy, driver: 
         pt1 = np.array([[0.0, 0.0], [1.0, 0.0]])
 
     plan = strategy.prepare(truck, route, driver, options)
-    if plan.kind != K.STRAT_NONE and not ea.enabled:
-        plan = StrategyPlan(K.STRAT_NONE, np.zeros(4))
+    if plan.kind != K.STRAT_NONE and not (ea.enabled and ea.max_power_w > 0
+                                          and ea.max_torque_nm > 0):
+        why = "disabled" if not ea.enabled else "without power or torque"
+        raise HatsimInputError(f"strategy {strategy.name!r} drives the trailer's e-axle, but the "
+                               f"truck's e-axle is {why} (eaxle.enabled, max_power_w, "
+                               "max_torque_nm); use strategy 'none' for a conventional truck",
+                               field="strategy")
     P[K.P_STRATEGY] = plan.kind
 
     vt, stop = kernel_route(route, driver.cruise_speed_mps)
+    if not np.any(vt >= MIN_TARGET_SPEED_MPS):
+        raise HatsimInputError(f"the target speed (the driver's cruise speed "
+                               f"{driver.cruise_speed_mps * 3.6:g} km/h and the route's speed "
+                               f"limits) is below {MIN_TARGET_SPEED_MPS * 3.6:g} km/h everywhere:"
+                               " the truck would not move", source=f"route {route.name!r}",
+                               field="speed_limit_mps")
     acc = np.asarray(driver.accel_table, float)
     d0_v, d0_d = brake_distance_table(acc)
     # the look-ahead plans for a lower target plus the overspeed the driver may keep where the
@@ -537,10 +566,20 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         ``time_speed_not_held_s`` say so. If the trip cannot be finished (for example a grade
         the truck cannot climb), the KPI ``completed`` is False.
     """
+    if not isinstance(truck, Truck):
+        raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
+                               f", not {type(truck).__name__}", field="truck")
+    if not isinstance(route, Route):
+        raise HatsimInputError(f"route must be a hatsim Route (Route, Route.from_grade, "
+                               f"paper_profile, read_vdri), not {type(route).__name__}",
+                               field="route")
     driver = _validated(Driver, driver, "driver")
     options = _validated(SimOptions, options, "options")
     if isinstance(strategy, str):
         strategy = strategy_by_name(strategy)
+    elif not isinstance(strategy, Strategy):
+        raise HatsimInputError(f"strategy must be a name ({', '.join(sorted(STRATEGIES))}) or a "
+                               f"Strategy, not {type(strategy).__name__}", field="strategy")
     arrays, eng = build_kernel_inputs(truck, route, strategy, driver, options)
     # rows: distance steps plus standing and slow time steps; grown if a trip needs more
     n_rows = min(int(2.5 * route.length_m / options.ds_max_m

@@ -25,9 +25,11 @@ Presets
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
+                      ValidationError, model_validator)
 
 from hatsim.errors import HatsimInputError, from_validation_error
 
@@ -63,13 +65,29 @@ def bounded(lo: float | None = None, hi: float | None = None, *, lo_open: bool =
             raise ValueError(f"outside the allowed range {rng}")
         return v
 
-    return Annotated[float, AfterValidator(check)]
+    return Annotated[float, BeforeValidator(_a_number), AfterValidator(check)]
 
+
+def _a_number(v):
+    """Numbers only: pydantic would take True as 1 and "20" as 20.0."""
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise ValueError("must be a number")
+    return v
+
+
+def bounded_int(lo: int, hi: int):
+    """An int in [lo, hi]; True, 2.0 and "2" are refused."""
+    return Annotated[int, Field(ge=lo, le=hi, strict=True)]
+
+
+StrictBool = Annotated[bool, Field(strict=True)]
+"""true or false; 1 and "yes" are refused."""
 
 Positive = bounded(0, None, lo_open=True)
 NonNegative = bounded(0, None)
 Efficiency = bounded(0, 1, lo_open=True)
 Fraction = bounded(0, 1)
+Finite = bounded(None, None)
 
 
 class Model(BaseModel):
@@ -89,7 +107,7 @@ class Tyres(Model):
     rr_a: bounded(0, 0.1) = 0.0150
     rr_b: bounded(0, 0.5) = 0.052
     rolling_radius_m: bounded(0.2, 1.5) = 0.5003
-    wheels: Annotated[int, Field(ge=1, le=24)] = 2
+    wheels: bounded_int(1, 24) = 2
     wheel_inertia_kgm2: bounded(0, 200) = 0.0
     slip: bounded(0, 0.5, hi_open=True) = 0.0
     """Constant longitudinal slip e of Eq. 12, used by the quasi-static model [-]."""
@@ -148,7 +166,7 @@ class Trailer(Model):
     """Mass of the trailer including its payload [kg] (see ``payload_kg``)."""
     payload_kg: bounded(0, 40000) = 0.0
     """Share of ``mass_kg`` that is payload [kg]; only reported, never added again."""
-    axles: Annotated[int, Field(ge=1, le=4)] = 3
+    axles: bounded_int(1, 4) = 3
     kingpin_to_axle_m: bounded(2, 15) = 7.7
     """Kingpin to the centre of the trailer's axle group [m]."""
     cog_from_kingpin_m: bounded(0, 15) = 5.8
@@ -166,7 +184,7 @@ class Trailer(Model):
 class Gear(Model):
     ratio: bounded(0.1, 30) = 1.0
     efficiency: Efficiency = 0.98
-    loss_map: list[tuple[float, float, NonNegative]] | None = None
+    loss_map: list[tuple[NonNegative, Finite, NonNegative]] | None = None
     """Optional loss map [(input_speed_rpm, input_torque_nm, loss_torque_nm), ...] as in a
     VECTO .vtlm; when given it replaces ``efficiency``."""
 
@@ -203,7 +221,7 @@ class Driveline(Model):
     gears: list[Gear] = Field(default_factory=lambda: [Gear(ratio=1.0, efficiency=0.97)])
     axle_ratio: bounded(1, 10) = 2.59
     axle_efficiency: Efficiency = 0.96
-    axle_loss_map: list[tuple[float, float, NonNegative]] | None = None
+    axle_loss_map: list[tuple[NonNegative, Finite, NonNegative]] | None = None
     shift_interruption_s: bounded(0, 3) = 1.0
     """Traction interruption of an AMT shift [s]."""
     min_shift_interval_s: bounded(0, 20) = 3.0
@@ -211,7 +229,7 @@ class Driveline(Model):
     emergency shifts at the engine's speed limits)."""
     torque_reserve: Fraction = 0.2
     """Torque reserve required by early upshifts and gear skipping [-]."""
-    start_gear: Annotated[int, Field(ge=0, le=30)] = 0
+    start_gear: bounded_int(0, 30) = 0
     """Gear for launch from rest; 0 chooses it from the torque reserve."""
     retarder: Retarder | None = None
     """Drag losses of a retarder; None: no retarder."""
@@ -238,9 +256,9 @@ class Engine(Model):
     inertia_kgm2: bounded(0, 20) = 5.15
     full_load: list[tuple[NonNegative, NonNegative]]
     """[(speed_rpm, torque_nm), ...] full-load curve."""
-    drag: list[tuple[NonNegative, float]]
+    drag: list[tuple[NonNegative, Finite]]
     """[(speed_rpm, torque_nm), ...] drag (motoring) curve, torques <= 0."""
-    fuel_map: list[tuple[NonNegative, float, NonNegative]] | None = None
+    fuel_map: list[tuple[NonNegative, Finite, NonNegative]] | None = None
     """[(speed_rpm, torque_nm, fuel_g_per_h), ...] scattered points as in a VECTO .vmap."""
     willans_bsfc_g_per_kwh: bounded(150, 400) = 195.0
     """Marginal fuel of the Willans-line model, used when there is no map [g/kWh]."""
@@ -266,6 +284,8 @@ class Engine(Model):
                 raise ValueError(f"engine.{name} needs >= 2 points with increasing speed_rpm")
         if any(t > 0 for _, t in self.drag):
             raise ValueError("engine.drag torques must be <= 0")
+        if not any(t > 0 for _, t in self.full_load):
+            raise ValueError("engine.full_load torques are nowhere positive")
         if self.idle_speed_rpm >= self.max_speed_rpm:
             raise ValueError("engine.idle_speed_rpm must be below max_speed_rpm")
         return self
@@ -280,7 +300,7 @@ class EAxle(Model):
     and wheels, the trailer's counterpart of the paper's Eq. 7.
     """
 
-    enabled: bool = True
+    enabled: StrictBool = True
     max_torque_nm: bounded(0, 20000) = 2500.0
     max_power_w: bounded(0, 2e6) = 400e3
     max_speed_rpm: bounded(500, 30000) = 12000.0
@@ -452,7 +472,7 @@ PRESETS = {"cob2021": cob2021, "generic_40t": generic_40t}
 
 def preset(name: str, **overrides) -> Truck:
     """Build a preset truck by name."""
-    if name not in PRESETS:
+    if not isinstance(name, str) or name not in PRESETS:
         raise HatsimInputError(f"unknown preset {name!r}; allowed: {', '.join(sorted(PRESETS))}",
                                field="preset")
     return PRESETS[name](**overrides)

@@ -527,11 +527,17 @@ def _edit_rows(fn):
                                                              + r.split(",")[2:]) for r in L[1:]]),
      "nowhere positive"),
     (f"{JOB}.vfld", _edit_rows(lambda L: [L[0]] + [r.replace(".", ",") for r in L[1:]]),
-     r"line \d+, column drag torque \[Nm\]: .* is positive"),
+     r"line 2: 5 values for the header's 4 columns \(a decimal comma\?\)"),
+    (f"{JOB}.vfld", _edit_rows(lambda L: [L[0]] + [",".join(r.split(",")[:2] + ["149"]
+                                                             + r.split(",")[3:]) for r in L[1:]]),
+     r"line 2, column drag torque \[Nm\]: 149 is positive"),
     (f"{JOB}.vmap", _edit_rows(lambda L: L[:2] + [L[1]] + L[2:]),
      r"line 3: the point \(engine speed \[rpm\] .*\) is given twice \(also line 2\)"),
     (f"{JOB}.vmap", _edit_rows(lambda L: [L[0]] + [f"{600 + 10 * i},{100 * i},{1000 + i}"
                                                     for i in range(6)]), "all points lie on one"),
+    (f"{JOB}.vmap", _edit_rows(lambda L: [L[0]] + [r for r in L[1:]
+                                                    if float(r.split(",")[0]) >= 1200]),
+     "the fuel map covers 1200-2100 rpm; it must cover the engine's range from idle 560 rpm"),
     ("Indirect Gear.vtlm", _edit_rows(lambda L: [L[0]] + ["1000,0,5"] * 5), "given twice"),
     ("Indirect Gear.vtlm", _edit_rows(lambda L: [L[0]] + [",".join(r.split(",")[:2] + ["5000"])
                                                           for r in L[1:]]),

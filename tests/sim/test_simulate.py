@@ -591,3 +591,26 @@ def test_engine_and_motor_stay_within_their_limits(slip, dt_max):
     p_em = np.abs(df["em_power_w"].to_numpy())
     assert p_em.max() <= truck.eaxle.max_power_w * 1.0005
     assert p_em.max() > 0.9 * truck.eaxle.max_power_w          # the motor did reach its limit
+
+
+@pytest.mark.parametrize("call, text", [
+    (lambda t, r: simulate({"mass": 1}, r), "truck must be a hatsim Truck"),
+    (lambda t, r: simulate(t, [0, 1000]), "route must be a hatsim Route"),
+    (lambda t, r: simulate(t, r, 5), "strategy must be a name"),
+    (lambda t, r: preset(["x"]), "unknown preset ['x']"),
+    (lambda t, r: paper_profile(grade_limit="x"), "grade_limit = 'x' must be a number"),
+    (lambda t, r: Route(["a", "b"], [0, 0], [0, 0]), "distance_m must be numbers"),
+    (lambda t, r: Route(np.zeros((2, 2)), None, None), "must be a 1-D array"),
+    (lambda t, r: Route([0, 10], [0, np.nan], [0, 0]), "elevation_m = nan at 10 m"),
+    (lambda t, r: Route([0, 10], [0, 10], [0, 0]), "elevation_m rises 10 m over the 10 m"),
+    (lambda t, r: __import__("hatsim.simulate", fromlist=["PlannedForce"]).PlannedForce(
+        [0, 20000], [np.nan, np.nan]), "must be finite"),
+    (lambda t, r: simulate(t, Route.from_grade([0, 1000], [0, 0], speed_limit_mps=[0.1, 0.1])),
+     "below 1 km/h everywhere"),
+])
+def test_api_bad_arguments_are_input_errors(call, text):
+    truck = preset("generic_40t")
+    route = Route.from_grade([0.0, 1000.0], [0.0, 0.0])
+    with pytest.raises(HatsimInputError) as ei:
+        call(truck, route)
+    assert text in str(ei.value)

@@ -63,10 +63,13 @@ def _route(spec: dict, base: Path, src: str) -> Route:
                                    f"(allowed: {', '.join(sorted(allowed))})", source=src)
         if "flat_lengths_m" in spec:
             fl = spec["flat_lengths_m"]
-            if isinstance(fl, (int, float)):
+            if isinstance(fl, (int, float)) and not isinstance(fl, bool):
                 fl = (fl, fl, fl)
-            spec["flat_lengths_m"] = tuple(float(x) for x in fl)
+            spec["flat_lengths_m"] = tuple(fl) if isinstance(fl, list) else fl
         vl = spec.pop("speed_limit_kmh", None)
+        if vl is not None and (isinstance(vl, bool) or not isinstance(vl, (int, float))):
+            raise HatsimInputError(f"route.speed_limit_kmh = {vl!r} must be a number",
+                                   source=src)
         try:
             return paper_profile(**spec, speed_limit_mps=None if vl is None else vl / 3.6)
         except HatsimInputError as exc:
@@ -76,7 +79,13 @@ def _route(spec: dict, base: Path, src: str) -> Route:
     if kind == "vdri":
         if "path" not in spec:
             raise HatsimInputError("route.path is required for kind 'vdri'", source=src)
+        if not isinstance(spec["path"], str):
+            raise HatsimInputError(f"route.path = {spec['path']!r} must be a file name (a "
+                                   "string)", source=src)
         path = (base / spec.pop("path")).resolve()
+        if path.is_dir():
+            raise HatsimInputError(f"route.path = {str(path)!r} is a folder, not a cycle file",
+                                   source=src)
         if spec:
             raise HatsimInputError(f"route.{sorted(spec)[0]}: unknown field for kind 'vdri'",
                                    source=src)
@@ -104,16 +113,25 @@ def load_scenario(path: str | Path) -> Scenario:
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "
                                f"{', '.join(sorted(TOP_KEYS))})", source=src)
+    for key in ("truck", "route", "driver", "options"):
+        if key in data and not isinstance(data[key], dict):
+            raise HatsimInputError(f"{key} = {data[key]!r} must be a table ([{key}])",
+                                   source=src)
+    if "name" in data and not isinstance(data["name"], str):
+        raise HatsimInputError(f"name = {data['name']!r} must be a string", source=src)
     tspec: dict[str, Any] = dict(data.get("truck", {}))
     name = tspec.pop("preset", "generic_40t")
     try:
         truck = preset(name)
     except HatsimInputError as exc:
-        raise HatsimInputError(f"truck.{exc}", source=src) from None
+        raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
         truck = with_overrides(truck, tspec, source=src, prefix="truck")
     route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
     dspec = dict(data.get("driver", {}))
+    if "cruise_speed_kmh" in dspec and "cruise_speed_mps" in dspec:
+        raise HatsimInputError("driver: give cruise_speed_kmh or cruise_speed_mps, not both",
+                               source=src)
     if "cruise_speed_kmh" in dspec:
         v = dspec.pop("cruise_speed_kmh")
         if not isinstance(v, (int, float)) or isinstance(v, bool):

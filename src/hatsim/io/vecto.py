@@ -103,6 +103,9 @@ def _read_csv(path: Path, ncols: int, names: tuple[str, ...], *, min_rows: int =
         if len(cells) < ncols:
             raise HatsimInputError(f"line {no}: {len(cells)} columns, expected at least {ncols} "
                                    f"({', '.join(names)})", source=str(path))
+        if len(cells) > len(header) and any(c for c in cells[len(header):]):
+            raise HatsimInputError(f"line {no}: {len(cells)} values for the header's "
+                                   f"{len(header)} columns (a decimal comma?)", source=str(path))
         vals = []
         for j in range(ncols):
             try:
@@ -1256,6 +1259,14 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
     except HatsimInputError as exc:
         raise HatsimInputError(str(exc), source=f"{job_path}: {fld.path}",
                                field=exc.field) from None
+    # the fuel map must cover the speeds the engine runs at: idle to n95h (VECTO's shift
+    # polygons keep it there); fuel outside it would be read on the map's edge
+    lo, hi = float(np.min(fmap.speed_rpm)), float(np.max(fmap.speed_rpm))
+    if lo > eng.idle_speed_rpm + 1.0 or hi < ch.n95h_rpm - 1.0:
+        raise HatsimInputError(f"the fuel map covers {lo:g}-{hi:g} rpm; it must cover the "
+                               f"engine's range from idle {eng.idle_speed_rpm:g} rpm to n95h "
+                               f"{ch.n95h_rpm:.0f} rpm", source=f"{job_path}: {fmap.path}",
+                               field="engine speed [rpm]")
     aux_w: dict[str, float] = {}
     seen = set()
     for a in job.aux:
