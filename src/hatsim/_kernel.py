@@ -694,6 +694,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     shift_left = 0.0
     shift_target = gear
     shift_frac = 0.0
+    slip_room = 0.0
     stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
     stop_done = -1       # index of the last stop served
     if stand_left > 0:
@@ -867,14 +868,16 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         f_req = m_in * a_cmd + f_res
 
         # ---------------------------------------------------------------- e-axle (strategy)
-        v_t3 = wheel_tangential_speed(v_mid, e3)
+        # the motor's limits at the fastest the step may go (the truck may accelerate beyond
+        # the command, e.g. coasting downhill), so its power stays within the rating
+        v_t3 = wheel_tangential_speed(max(v + 0.5 * max(a_cmd, a_prev) * dt, 0.0), e3)
         f3_max, f3_brk = em_limits(P, v_t3)
         f3_lim_trac = P[P_MU3] * n3
         if slip_on and f3_max > 0.0:
             # driving at its limit the motor turns faster by the slip that force builds: its
             # power limit holds at the wheel's mean speed over the step
             e_hi = min(max(linear_slip(min(f3_max, f3_lim_trac), n3, P[P_CS3]), e3), 0.5)
-            f3_max = em_limits(P, wheel_tangential_speed(v_mid, 0.5 * (e3 + e_hi)))[0]
+            f3_max = em_limits(P, v_t3 * (1.0 - e3) / (1.0 - 0.5 * (e3 + e_hi)))[0]
         trac = 0
         f3_hi = min(f3_max, f3_lim_trac)
         f3_lo = -min(f3_brk, f3_lim_trac)
@@ -959,86 +962,97 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             w_e_new = P[P_W_IDLE]
         else:
             w_in = w_ax * ratios[gear]
-            slipping = w_in < P[P_W_SLIP]
-            if slipping:
-                clutch = 1
-                w_e_new = P[P_W_SLIP]
-            else:
-                clutch = 2
-                w_e_new = w_in
-            # engine limits at the step's mean engine speed, minus aux and flywheel (I dw/dt):
-            # I k a / (1 - e) as the truck accelerates (k = i_axle i_gear / r, V_t = V/(1 - e)),
-            # plus what spinning the engine up to the slip speed, or to the drive wheels' new
-            # slip (from the demanded force), takes within the step
+            kr = ia * ratios[gear] / r2           # gearbox input speed per wheel speed [1/m]
+            w_gb0 = wheel_tangential_speed(v, e2) * kr
+            # the clutch slips while the gearbox input is below the slip speed at the step's
+            # start; it locks within the step once the input passes it
+            slipping = w_gb0 < P[P_W_SLIP]
+            clutch = 1 if slipping else 2
+            # engine limits at the step's mean engine speed (where its torque is reported),
+            # minus aux and flywheel: I k a / (1 - e) as the truck accelerates (k: kr,
+            # V_t = V/(1 - e)), the catch-up where the clutch has just locked (t_sync) and the
+            # spin-up to the drive wheels' new slip (inside the solve, a function of the force).
+            # The curve is read at the acceleration the step ends up with: the command, or
+            # what the limit leaves (re-read until it settles)
+            f_e = P[P_CS2] * max(n2, 1.0)
+            f2_adh = P[P_MU2] * n2
             slip_c = 0.0
             t_sync = 0.0
-            f_e = P[P_CS2] * max(n2, 1.0)
-            if slipping:
-                # the engine runs up to the slip speed, or to the gearbox input's should that
-                # pass it within the step (the clutch then locks)
-                w_end = max(w_e_new, wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2)
-                            / r2 * ia * ratios[gear])
-                w_chk = 0.5 * (w_e + w_end)
-                k_fly = 0.0
-                t_fly0 = I_e * (w_end - w_e) / dt
-            else:
-                # at the acceleration the truck has had (up to the command): near full load
-                # it is what the limit gives, so the curve is read where the step will be
-                # (the engine's mean speed: from its own speed to the gearbox input's at the end)
-                a_est = min(max(a_prev, 0.0), a_cmd) if a_cmd > 0.0 else a_cmd
-                w_chk = 0.5 * (w_e + wheel_tangential_speed(max(v + a_est * dt, 0.0), e2) / r2
-                               * ia * ratios[gear])
-                k_fly = ia * ratios[gear] / r2 / (1.0 - e2)
+            k_fly = 0.0
+            if not slipping:
+                k_fly = kr / (1.0 - e2)
                 if slip_on:
-                    slip_c = I_e * ia * ratios[gear] / r2 * v_mid / dt
-                f2_adh = P[P_MU2] * n2          # the slip the demanded force can build
-                # the engine catches up with the gearbox input where the clutch has just
-                # closed (from the slip speed); zero once it turns with it
-                t_sync = I_e * (wheel_tangential_speed(v, e2) / r2 * ia * ratios[gear]
-                                - w_e) / dt
-                t_fly0 = t_sync + slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh),
-                                                      slip_c, e2, f_e)
-            t_full = curve_torque(w_chk, fl_w, fl_t)
-            if pt1_on:
-                t_full = dynamic_full_load_torque(t_full, w_chk, p_prev, dt_prev, pt1_w,
-                                                  pt1_tau, p_fl_idle)
-            t_drag = curve_torque(w_chk, dr_w, dr_t)
-            t_aux = p_aux / max(w_chk, 1.0)
-            t_fly_cmd = I_e * k_fly * a_cmd + t_fly0
-            t_in, t_ax_in = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
-                                                awg, atg, atab, t_ret_out, t_ret_in)
-            t_e = t_in + t_aux + t_fly_cmd
+                    slip_c = I_e * kr * max(v + a_cmd * dt, 0.0) / dt
+                t_sync = I_e * (w_gb0 - w_e) / dt
+            t_in_req, t_ax_req = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
+                                                     awg, atg, atab, t_ret_out, t_ret_in)
             f2 = f2_req
-            if t_e > t_full or t_e < t_drag:
-                t_lim = t_full if t_e > t_full else t_drag
-                # the run-up to the slip speed or the gearbox's is fixed; the wheel slip's
-                # follows the force (inside the solve)
-                t_fix = t_fly0 if slipping else t_sync
+            t_in = t_in_req
+            t_ax_in = t_ax_req
+            t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2,
+                                             f_e)
+            at_limit = 0                          # 1: full load, -1: drag
+            a_st = a_cmd
+            f_st = f2_req
+            t_full = 0.0
+            t_drag = 0.0
+            t_aux = 0.0
+            t_lock = 0.0
+            for it in range(4):
+                e_st = e2
+                if slip_on and not slipping:
+                    e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2, P[P_CS2]),
+                                   -0.5), 0.5)
+                w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
+                t_lock = 0.0
+                if not slipping:
+                    w_chk = 0.5 * (w_e + w_gb1)
+                elif w_gb1 >= P[P_W_SLIP]:
+                    # the gearbox input passes the slip speed: the clutch locks and the
+                    # engine ends at the input's speed
+                    w_chk = 0.5 * (w_e + w_gb1)
+                    t_lock = I_e * max(w_gb1 - w_e, 0.0) / dt
+                else:
+                    # slipping throughout: read at the engine's own speed; it runs up only
+                    # with what the clutch leaves it (below)
+                    w_chk = w_e
+                t_f = curve_torque(w_chk, fl_w, fl_t)
+                if pt1_on:
+                    t_f = dynamic_full_load_torque(t_f, w_chk, p_prev, dt_prev, pt1_w, pt1_tau,
+                                                   p_fl_idle)
+                if it > 0 and abs(t_f - t_full) <= 1e-4 * t_full:
+                    break
+                t_full = t_f
+                t_drag = curve_torque(w_chk, dr_w, dr_t)
+                t_aux = p_aux / max(w_chk, 1.0)
+                t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req + t_lock
+                if it == 0:
+                    if t_e > t_full:
+                        at_limit = 1
+                    elif t_e < t_drag:
+                        at_limit = -1
+                    else:
+                        break
+                t_lim = t_full if at_limit == 1 else t_drag
                 f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim,
-                                                       t_lim - t_aux - t_fix, I_e * k_fly, m_in,
+                                                       t_lim - t_aux - t_sync - t_lock,
+                                                       I_e * k_fly, m_in,
                                                        f3, f_res, v_t2, gear, ratios, wg, tg, tab,
                                                        awg, atg, atab, t_ret_out, t_ret_in,
                                                        slip_c, e2, f_e)
-                if t_lim == t_full:
+                if at_limit == -1:
+                    break
+                if f2 > f2_req:                   # never more than the driver asks for
+                    f2 = f2_req
+                    t_in = t_in_req
+                    t_ax_in = t_ax_req
+                a_st = (f2 + f3 - f_res) / m_in
+                f_st = f2
+            # what a slipping clutch leaves the engine to run up towards the slip speed with
+            slip_room = max(t_full - t_in - t_aux, 0.0)
+            if at_limit != 0:
+                if at_limit == 1:
                     limited = 1
-                    if not slipping:
-                        # the full load at the mean speed the limited acceleration gives (the
-                        # first evaluation took the commanded one; the curve may be steep)
-                        a_lim = (f2 + f3 - f_res) / m_in
-                        w_chk2 = 0.5 * (w_e + wheel_tangential_speed(max(v + a_lim * dt, 0.0),
-                                                                      e2) / r2 * ia * ratios[gear])
-                        t_full2 = curve_torque(w_chk2, fl_w, fl_t)
-                        if pt1_on:
-                            t_full2 = dynamic_full_load_torque(t_full2, w_chk2, p_prev, dt_prev,
-                                                               pt1_w, pt1_tau, p_fl_idle)
-                        if abs(t_full2 - t_full) > 1e-4 * t_full:
-                            t_aux2 = p_aux / max(w_chk2, 1.0)
-                            g2 = t_in + t_aux2 + I_e * k_fly * a_lim + t_sync + \
-                                slip_spin_up_torque(f2, slip_c, e2, f_e) - t_full2
-                            f2, t_in, t_ax_in = solve_engine_limit(
-                                P, f2, g2, t_full2 - t_aux2 - t_sync, I_e * k_fly, m_in, f3,
-                                f_res, v_t2, gear, ratios, wg, tg, tab, awg, atg, atab,
-                                t_ret_out, t_ret_in, slip_c, e2, f_e)
                 else:
                     # engine on its drag curve: coast, or brake for the rest
                     a_coast = (f2 + f3 - f_res) / m_in
@@ -1149,13 +1163,18 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 p_lret = 0.0
             p_lgb = t_in * w_in_m - t_ax_in * w_axin - p_lret
             if clutch == 1:
-                # slipping at the slip speed; locked once the gearbox input has passed it
-                w_e_new = max(P[P_W_SLIP], w_ax_end * ratios[gear])
+                # towards the slip speed, or the gearbox input's once that passes it (the
+                # clutch locks), as fast as the torque the clutch leaves the engine allows
+                w_gb_end = w_ax_end * ratios[gear]
+                w_e_new = max(P[P_W_SLIP], w_gb_end)
+                if w_gb_end < P[P_W_SLIP] and w_e_new > w_e and I_e > 0.0:
+                    w_e_new = min(w_e_new, w_e + slip_room * dt / I_e)
                 # a slipping clutch dissipates T (w_engine - w_gearbox) while it drives; with
                 # drag torque (braking towards a stop) it is taken as power-conserving, as in
                 # VECTO, rather than as a negative loss
                 if P[P_CLUTCH_LOSS] > 0 and t_in > 0.0:
-                    p_clutch_in = t_in * 0.5 * (w_e + w_e_new)    # at the engine's mean speed
+                    # at the engine's mean speed (no loss where it ran below the gearbox's)
+                    p_clutch_in = t_in * max(0.5 * (w_e + w_e_new), w_in_m)
                     p_lcl = p_clutch_in - t_in * w_in_m
                 else:
                     p_clutch_in = t_in * w_in_m
