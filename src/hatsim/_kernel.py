@@ -633,6 +633,17 @@ def service_brake_force(f_drive, f_res, m_in, a):
     return max(0.0, f_drive - f_res - m_in * a)
 
 
+@_inl
+def engine_run_down(w_e, dt, I_e, w_idle, dr_w, dr_t, p_aux):
+    """Speed [rad/s] an engine at ``w_e`` with the clutch open reaches after ``dt``: it runs
+    down on its drag torque and the auxiliaries' load towards idle, where its governor holds
+    it (not at once: that would be an unbounded flywheel power in a short step)."""
+    if w_e <= w_idle or I_e <= 0.0:
+        return w_idle
+    t_down = curve_torque(w_e, dr_w, dr_t) - p_aux / max(w_e, 1.0)    # < 0
+    return max(w_idle, w_e + t_down * dt / I_e)
+
+
 @njit(cache=True)
 def dynamic_full_load_torque(t_full, w, p_prev, dt_prev, pt1_w, pt1_tau, p_floor):
     """Full-load torque [N m] at speed w on the dynamic (PT1) full load, from the stationary
@@ -675,6 +686,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     t_ret_out = 0.0
     # floor of the dynamic full load: the stationary full-load power at idle (VECTO)
     p_fl_idle = curve_torque(P[P_W_IDLE], fl_w, fl_t) * P[P_W_IDLE]
+    t_eng_span = np.max(fl_t) - np.min(dr_t)      # full load to drag [N m]
     p_prev = 0.0         # engine power and length of the previous step (PT1 full load)
     dt_prev = 0.0
 
@@ -695,6 +707,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
     shift_target = gear
     shift_frac = 0.0
     slip_room = 0.0
+    lock = False
     stand_left = stop_g[0] if stop_g[0] > 0 else 0.0
     stop_done = -1       # index of the last stop served
     if stand_left > 0:
@@ -959,14 +972,15 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             # clutch open (stopping): brakes only (and a secondary retarder's drag)
             f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
             f_brake = service_brake_force(f2 + f3, f_res, m_in, a_cmd)
-            w_e_new = P[P_W_IDLE]
+            w_e_new = engine_run_down(w_e, dt, I_e, P[P_W_IDLE], dr_w, dr_t, p_aux)
         else:
             w_in = w_ax * ratios[gear]
             kr = ia * ratios[gear] / r2           # gearbox input speed per wheel speed [1/m]
             w_gb0 = wheel_tangential_speed(v, e2) * kr
-            # the clutch slips while the gearbox input is below the slip speed at the step's
-            # start; it locks within the step once the input passes it
-            slipping = w_gb0 < P[P_W_SLIP]
+            # the clutch slips while the gearbox input is below the slip speed and below the
+            # engine's speed at the step's start; it locks within the step where the input
+            # reaches the engine's speed
+            slipping = w_gb0 < P[P_W_SLIP] and w_gb0 < w_e
             clutch = 1 if slipping else 2
             # engine limits at the step's mean engine speed (where its torque is reported),
             # minus aux and flywheel: I k a / (1 - e) as the truck accelerates (k: kr,
@@ -998,20 +1012,25 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             t_drag = 0.0
             t_aux = 0.0
             t_lock = 0.0
+            lock = False
             for it in range(4):
                 e_st = e2
                 if slip_on and not slipping:
                     e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2, P[P_CS2]),
                                    -0.5), 0.5)
                 w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
-                t_lock = 0.0
+                if it == 0 and slipping:
+                    # decided at the commanded acceleration, and so is the torque the engine
+                    # needs to follow the input up (an upper bound: the limit lowers it)
+                    lock = w_gb1 >= w_e
+                    if lock:
+                        t_lock = I_e * (w_gb1 - w_e) / dt
                 if not slipping:
                     w_chk = 0.5 * (w_e + w_gb1)
-                elif w_gb1 >= P[P_W_SLIP]:
-                    # the gearbox input passes the slip speed: the clutch locks and the
-                    # engine ends at the input's speed
-                    w_chk = 0.5 * (w_e + w_gb1)
-                    t_lock = I_e * max(w_gb1 - w_e, 0.0) / dt
+                elif lock:
+                    # the input reaches the engine's speed: the clutch locks, and the engine
+                    # ends at the input's speed, which its torque must bring about
+                    w_chk = 0.5 * (w_e + max(w_gb1, w_e))
                 else:
                     # slipping throughout: read at the engine's own speed; it runs up only
                     # with what the clutch leaves it (below)
@@ -1049,7 +1068,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 a_st = (f2 + f3 - f_res) / m_in
                 f_st = f2
             # what a slipping clutch leaves the engine to run up towards the slip speed with
-            slip_room = max(t_full - t_in - t_aux, 0.0)
+            slip_room = max(t_full - t_in - t_aux - t_lock, 0.0)
             if at_limit != 0:
                 if at_limit == 1:
                     limited = 1
@@ -1082,7 +1101,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                 f2 = retarder_wheel_force(P, v_t2, awg, atg, atab, ret_w, ret_t)
                 t_in = 0.0
                 t_ax_in = 0.0
-                w_e_new = P[P_W_IDLE]
+                w_e_new = engine_run_down(w_e, dt, I_e, P[P_W_IDLE], dr_w, dr_t, p_aux)
                 f_brake = service_brake_force(f2 + f3, f_res, m_in, a_cmd)
         # traction limit of the drive axle
         f2_lim = P[P_MU2] * n2
@@ -1165,10 +1184,14 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             if clutch == 1:
                 # towards the slip speed, or the gearbox input's once that passes it (the
                 # clutch locks), as fast as the torque the clutch leaves the engine allows
-                w_gb_end = w_ax_end * ratios[gear]
-                w_e_new = max(P[P_W_SLIP], w_gb_end)
-                if w_gb_end < P[P_W_SLIP] and w_e_new > w_e and I_e > 0.0:
-                    w_e_new = min(w_e_new, w_e + slip_room * dt / I_e)
+                # the engine runs up towards the slip speed with what the clutch leaves it, and
+                # turns with the gearbox input once that reaches it (the clutch locks)
+                w_run = max(P[P_W_SLIP], w_e)
+                if lock:                            # the limit was read for the lock
+                    w_run = w_e
+                elif I_e > 0.0:
+                    w_run = min(w_run, w_e + slip_room * dt / I_e)
+                w_e_new = max(w_run, w_ax_end * ratios[gear])
                 # a slipping clutch dissipates T (w_engine - w_gearbox) while it drives; with
                 # drag torque (braking towards a stop) it is taken as power-conserving, as in
                 # VECTO, rather than as a negative loss
@@ -1180,9 +1203,16 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                     p_clutch_in = t_in * w_in_m
                     p_lcl = 0.0
             else:
-                w_e_new = w_ax_end * ratios[gear]
+                # (never below idle: where the input falls below it, e.g. the truck coming to
+                # rest within the step, the clutch opens)
+                w_e_new = max(w_ax_end * ratios[gear], P[P_W_IDLE])
                 p_clutch_in = t_in * w_in_m
                 p_lcl = 0.0
+        if I_e > 0.0:
+            # the engine's speed changes no faster than its torque range allows (a jump, as
+            # at a short step that ends at rest, would be an unbounded flywheel power)
+            dw_max = t_eng_span * dt / I_e
+            w_e_new = min(max(w_e_new, w_e - dw_max), w_e + dw_max)
         w_bar_e = 0.5 * (w_e + w_e_new)
         p_fly = 0.5 * I_e * (w_e_new * w_e_new - w_e * w_e) / dt
         p_eng = p_clutch_in + p_aux + p_fly
