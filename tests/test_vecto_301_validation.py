@@ -72,7 +72,7 @@ def test_job_variant_refuses_to_overwrite_the_job(vecto_dir):
 def test_fuel_and_time_against_vecto_301(zip_runs, loading):
     k = zip_runs[loading]
     assert k["completed"]
-    # measured: -0.4 / -0.8 / -1.9 % (FC), +0.9 / +0.9 / +1.1 % (time). VECTO 3.0.1 asks the
+    # measured: -0.4 / -0.8 / -0.8 % (FC), +0.9 / +0.9 / +0.6 % (time). VECTO 3.0.1 asks the
     # engine for F v2 instead of F v_mean (notes §6.2), ~1.4 % more work on this cycle
     assert k["fc_map_g_per_km"] == pytest.approx(V301_FC_MAP[loading], rel=0.03)
     assert k["time_s"] == pytest.approx(V301_TIME[loading], rel=0.02)
@@ -81,14 +81,14 @@ def test_fuel_and_time_against_vecto_301(zip_runs, loading):
 @pytest.mark.parametrize("key", list(V301_REF))
 def test_energy_terms_against_vecto_301_reference_loading(zip_runs, key):
     k = zip_runs["reference"]
-    # measured: Eair -0.1, Eroll +0.1, Eaux +0.9, Ebrake +2.6, Etransm -1.6, EposICE -0.4 %;
+    # measured: Eair -0.1, Eroll +0.1, Eaux +0.9, Ebrake +2.7, Etransm -1.6, EposICE -0.4 %;
     # the retarder's drag -18 % (0.465 against 0.565 kWh, see docs/vecto-validation.md)
     rel = 0.20 if key == "e_retarder_kwh" else 0.05
     assert k[key] == pytest.approx(V301_REF[key], rel=rel)
 
 
 def test_braking_total_against_vecto_301(zip_runs):
-    # what the brakes and the retarder dissipate together: +1.1 % against 3.0.1
+    # what the brakes and the retarder dissipate together: +1.2 % against 3.0.1
     k = zip_runs["reference"]
     ours = k["e_brake_kwh"] + k["e_retarder_kwh"]
     assert ours == pytest.approx(V301_REF["e_brake_kwh"] + V301_REF["e_retarder_kwh"], rel=0.05)
