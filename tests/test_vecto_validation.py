@@ -188,3 +188,19 @@ def test_fuel_map_outside_is_counted_and_said(vecto_dir, tmp_path, capsys):
     assert cut["fuel_map_outside_s"] > 0.05 * cut["time_s"]
     assert cut["fc_map_g_per_km"] < base["fc_map_g_per_km"]
     assert "hatsim: note: the engine ran outside its fuel map for" in cut_err
+
+
+def test_clutch_slips_to_drive_only_at_launches(vecto_dir):
+    # the clutch slips while the gearbox input is below the slip speed and the engine's own
+    # speed, and locks where the input reaches the engine's. Before, an input below the slip
+    # speed alone kept it "slipping", which blocked the downshift: at full loading the truck
+    # crawled the last climb of Regional Delivery at 8 m/s in gear 11 for ~30 s
+    from hatsim.vecto_run import run_vecto
+
+    res = run_vecto(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
+                    vecto_dir / "cycles" / "Regional_Delivery.vdri", "full")[0]
+    df = res.df
+    driving_slip = (df["clutch"] == 1) & (df["engine_power_w"] > 20e3)
+    assert driving_slip.any()                                  # launches do slip
+    assert df.loc[driving_slip, "speed_mps"].max() < 3.0       # measured 2.0 m/s
+    assert df.loc[driving_slip, "dt_s"].sum() < 15.0           # measured 7 s (was 40 s)

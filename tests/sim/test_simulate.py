@@ -585,8 +585,8 @@ def test_engine_and_motor_stay_within_their_limits(slip, dt_max):
     on = df["clutch"].to_numpy() > 0
     ratio = (df["engine_torque_nm"].to_numpy()
              / full_load_torque(truck.engine, df["engine_speed_radps"].to_numpy()))
-    # measured max: 1.0000 without slip; with slip 1.006 (0.5 s) and 1.017 (2 s) in 1-3 steps
-    assert np.max(ratio[on]) < (1.02 if slip else 1.001)
+    # measured max: 1.0000 without slip, 1.0001 with it (before: 1.08 without, 1.10 with)
+    assert np.max(ratio[on]) < (1.005 if slip else 1.001)
     assert np.mean(ratio[on] > 1.001) < 1e-3
     p_em = np.abs(df["em_power_w"].to_numpy())
     assert p_em.max() <= truck.eaxle.max_power_w * 1.0005
