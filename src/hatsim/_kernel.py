@@ -1006,14 +1006,20 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2,
                                              f_e)
             at_limit = 0                          # 1: full load, -1: drag
+            # first read at the acceleration the truck has had (up to the command): near full
+            # load that is what the limit gives, so one solve settles; a step the limit does
+            # not bind there is checked again at the command, where it will end
             a_st = a_cmd
+            if not slipping and a_cmd > 0.0:
+                a_st = min(max(a_prev, 0.0), a_cmd)
             f_st = f2_req
             t_full = 0.0
             t_drag = 0.0
             t_aux = 0.0
             t_lock = 0.0
             lock = False
-            for it in range(4):
+            w_chk_prev = -1.0
+            for it in range(5):
                 e_st = e2
                 if slip_on and not slipping:
                     e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2, P[P_CS2]),
@@ -1035,21 +1041,28 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                     # slipping throughout: read at the engine's own speed; it runs up only
                     # with what the clutch leaves it (below)
                     w_chk = w_e
+                if at_limit != 0 and abs(w_chk - w_chk_prev) <= 1e-5 * w_chk:
+                    break                          # read where it was read: settled
+                w_chk_prev = w_chk
                 t_f = curve_torque(w_chk, fl_w, fl_t)
                 if pt1_on:
                     t_f = dynamic_full_load_torque(t_f, w_chk, p_prev, dt_prev, pt1_w, pt1_tau,
                                                    p_fl_idle)
-                if it > 0 and abs(t_f - t_full) <= 1e-4 * t_full:
+                if at_limit != 0 and abs(t_f - t_full) <= 1e-4 * t_full:
                     break
                 t_full = t_f
                 t_drag = curve_torque(w_chk, dr_w, dr_t)
                 t_aux = p_aux / max(w_chk, 1.0)
                 t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req + t_lock
-                if it == 0:
+                if at_limit == 0:
                     if t_e > t_full:
                         at_limit = 1
                     elif t_e < t_drag:
                         at_limit = -1
+                    elif a_st != a_cmd:
+                        a_st = a_cmd
+                        f_st = f2_req
+                        continue
                     else:
                         break
                 t_lim = t_full if at_limit == 1 else t_drag

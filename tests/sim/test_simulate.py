@@ -553,7 +553,7 @@ def test_no_shift_hunting_crawling_up_a_steep_grade(grade, pt1):
                    Driver(cruise_speed_mps=60 / 3.6))
     assert res.kpis["completed"]
     assert res.kpis["gear_shifts"] <= 30
-    # 12 %: static full load 531 s, with the PT1 full load 553 s (mostly in gear 5; 630 s in
+    # 12 %: static full load 537 s, with the PT1 full load 564 s (mostly in gear 5; 630 s in
     # gear 4 before the engine limits were read at the step's mean speed)
     assert res.kpis["trip_time_s"] < 700
     _assert_no_hunting(res.df)
