@@ -990,25 +990,32 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             # what the limit leaves (re-read until it settles)
             f_e = P[P_CS2] * max(n2, 1.0)
             f2_adh = P[P_MU2] * n2
+            t_in_req, t_ax_req = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
+                                                     awg, atg, atab, t_ret_out, t_ret_in)
+            # a slipping clutch locks within the step if the input reaches the engine's speed
+            # at the commanded acceleration; the engine then follows the input as with a
+            # closed clutch (its speed ahead of the input's at the start gives t_sync < 0).
+            # Should the limited acceleration not get there, the clutch keeps slipping (the
+            # engine ends at its own speed; below)
+            lock = slipping and (wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2) * kr
+                                 >= w_e)
             slip_c = 0.0
             t_sync = 0.0
             k_fly = 0.0
-            if not slipping:
+            if not slipping or lock:
                 k_fly = kr / (1.0 - e2)
                 if slip_on:
                     slip_c = I_e * kr * max(v + a_cmd * dt, 0.0) / dt
                 t_sync = I_e * (w_gb0 - w_e) / dt
-            t_in_req, t_ax_req = tractor_engine_side(P, f2_req, v_t2, gear, ratios, wg, tg, tab,
-                                                     awg, atg, atab, t_ret_out, t_ret_in)
             f2 = f2_req
             t_in = t_in_req
             t_ax_in = t_ax_req
             t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2,
                                              f_e)
-            at_limit = 0                          # 1: full load, -1: drag
-            # first read at the acceleration the truck has had (up to the command): near full
-            # load that is what the limit gives, so one solve settles; a step the limit does
-            # not bind there is checked again at the command, where it will end
+            at_limit = 0                      # 1: full load, -1: drag
+            # first read at the acceleration the truck has had (up to the command): near
+            # full load that is what the limit gives, so one solve settles; a step the
+            # limit does not bind there is checked again at the command, where it ends
             a_st = a_cmd
             if not slipping and a_cmd > 0.0:
                 a_st = min(max(a_prev, 0.0), a_cmd)
@@ -1016,44 +1023,33 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             t_full = 0.0
             t_drag = 0.0
             t_aux = 0.0
-            t_lock = 0.0
-            lock = False
             w_chk_prev = -1.0
+            w_gb1 = w_gb0
             for it in range(5):
                 e_st = e2
-                if slip_on and not slipping:
-                    e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2, P[P_CS2]),
-                                   -0.5), 0.5)
+                if slip_on and (not slipping or lock):
+                    e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2,
+                                               P[P_CS2]), -0.5), 0.5)
                 w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
-                if it == 0 and slipping:
-                    # decided at the commanded acceleration, and so is the torque the engine
-                    # needs to follow the input up (an upper bound: the limit lowers it)
-                    lock = w_gb1 >= w_e
-                    if lock:
-                        t_lock = I_e * (w_gb1 - w_e) / dt
-                if not slipping:
-                    w_chk = 0.5 * (w_e + w_gb1)
-                elif lock:
-                    # the input reaches the engine's speed: the clutch locks, and the engine
-                    # ends at the input's speed, which its torque must bring about
-                    w_chk = 0.5 * (w_e + max(w_gb1, w_e))
+                if not slipping or lock:
+                    w_chk = 0.5 * (w_e + max(w_gb1, w_e if lock else 0.0))
                 else:
                     # slipping throughout: read at the engine's own speed; it runs up only
                     # with what the clutch leaves it (below)
                     w_chk = w_e
                 if at_limit != 0 and abs(w_chk - w_chk_prev) <= 1e-5 * w_chk:
-                    break                          # read where it was read: settled
+                    break                      # read where it was read: settled
                 w_chk_prev = w_chk
                 t_f = curve_torque(w_chk, fl_w, fl_t)
                 if pt1_on:
-                    t_f = dynamic_full_load_torque(t_f, w_chk, p_prev, dt_prev, pt1_w, pt1_tau,
-                                                   p_fl_idle)
+                    t_f = dynamic_full_load_torque(t_f, w_chk, p_prev, dt_prev, pt1_w,
+                                                   pt1_tau, p_fl_idle)
                 if at_limit != 0 and abs(t_f - t_full) <= 1e-4 * t_full:
                     break
                 t_full = t_f
                 t_drag = curve_torque(w_chk, dr_w, dr_t)
                 t_aux = p_aux / max(w_chk, 1.0)
-                t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req + t_lock
+                t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req
                 if at_limit == 0:
                     if t_e > t_full:
                         at_limit = 1
@@ -1067,19 +1063,19 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                         break
                 t_lim = t_full if at_limit == 1 else t_drag
                 f2, t_in, t_ax_in = solve_engine_limit(P, f2_req, t_e - t_lim,
-                                                       t_lim - t_aux - t_sync - t_lock,
-                                                       I_e * k_fly, m_in,
-                                                       f3, f_res, v_t2, gear, ratios, wg, tg, tab,
-                                                       awg, atg, atab, t_ret_out, t_ret_in,
-                                                       slip_c, e2, f_e)
+                                                       t_lim - t_aux - t_sync, I_e * k_fly,
+                                                       m_in, f3, f_res, v_t2, gear, ratios,
+                                                       wg, tg, tab, awg, atg, atab,
+                                                       t_ret_out, t_ret_in, slip_c, e2, f_e)
                 if at_limit == -1:
                     break
-                if f2 > f2_req:                   # never more than the driver asks for
+                if f2 > f2_req:               # never more than the driver asks for
                     f2 = f2_req
                     t_in = t_in_req
                     t_ax_in = t_ax_req
                 a_st = (f2 + f3 - f_res) / m_in
                 f_st = f2
+            t_lock = 0.0
             # what a slipping clutch leaves the engine to run up towards the slip speed with
             slip_room = max(t_full - t_in - t_aux - t_lock, 0.0)
             if at_limit != 0:
