@@ -900,6 +900,10 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
         # ---------------------------------------------------------------- tractor
         v_t2 = wheel_tangential_speed(v_mid, e2)
         f2_req = f_req - f3
+        # the acceleration the truck has had (the last step's, between 0 and the command):
+        # where the command is more than the engine gives at its full load, what the step
+        # will come close to
+        a_est = min(max(a_prev, 0.0), a_cmd) if a_cmd > 0.0 else a_cmd
         if ret_kind != RET_NONE:
             retarder_step(P, v_t2 / r2 * ia, ratios, ret_w, ret_t, t_ret_in)
             t_ret_out = t_ret_in[ratios.size]
@@ -916,10 +920,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             dv_roll = min((f3 - f_res) / m_in, 0.0) * P[P_T_INTERRUPT]
             e_land = -dv_roll if (mode == MODE_DRIVE and not latched) else 0.0
             # the controller sees the drive wheels' mid-step speed at the acceleration the
-            # truck has (the last step's, between 0 and the command), not at the commanded
-            # one, which may be more than the engine gives at its full load; the stall check
-            # keeps the commanded mid-speed
-            a_est = min(max(a_prev, 0.0), a_cmd) if a_cmd > 0.0 else a_cmd
+            # truck has (a_est), not at the commanded one; the stall check keeps the
+            # commanded mid-speed
             v_t2_now = wheel_tangential_speed(max(v + 0.5 * a_est * dt, 0.0), e2)
             g_new = choose_gear(P, ratios, f2_req, v_t2_now, v_t2, gear, w_up_t, w_up_T,
                                 w_dn_t, w_dn_T, fl_w, fl_t, wg, tg, tab, awg, atg, atab,
@@ -1016,9 +1018,7 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
             # first read at the acceleration the truck has had (up to the command): near
             # full load that is what the limit gives, so one solve settles; a step the
             # limit does not bind there is checked again at the command, where it ends
-            a_st = a_cmd
-            if not slipping and a_cmd > 0.0:
-                a_st = min(max(a_prev, 0.0), a_cmd)
+            a_st = a_cmd if slipping else a_est
             f_st = f2_req
             t_full = 0.0
             t_drag = 0.0
@@ -1075,9 +1075,8 @@ def run_kernel(P, sg, zg, grade_g, vt_g, vt_env, stop_g, eb, ec, bind, d0_v, d0_
                     t_ax_in = t_ax_req
                 a_st = (f2 + f3 - f_res) / m_in
                 f_st = f2
-            t_lock = 0.0
             # what a slipping clutch leaves the engine to run up towards the slip speed with
-            slip_room = max(t_full - t_in - t_aux - t_lock, 0.0)
+            slip_room = max(t_full - t_in - t_aux, 0.0)
             if at_limit != 0:
                 if at_limit == 1:
                     limited = 1

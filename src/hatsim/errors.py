@@ -7,6 +7,14 @@ stderr and exits with status 2.
 
 from __future__ import annotations
 
+import numbers
+
+
+def is_number(v) -> bool:
+    """A real number given as one: True/False (which Python would read as 1/0) and numeric
+    strings are not."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
 
 class HatsimInputError(ValueError):
     """A user-supplied value is missing, malformed or outside its allowed range."""

@@ -10,7 +10,8 @@ import numpy as np
 from hatsim.errors import HatsimInputError
 from hatsim.quasistatic import QuasiStaticResult, run_quasistatic
 from hatsim.road import paper_profile, paper_segments
-from hatsim.vehicle import RPM_TO_RADPS, preset
+from hatsim.physics.gearshift import engine_characteristics
+from hatsim.vehicle import preset
 
 PAPER_PEAK_KW = 280.0
 """Peak trailer-axle power the paper reports on the hill (375 hp)."""
@@ -40,7 +41,8 @@ def reproduce(preset_name: str = "cob2021", speed_kmh: float = 80.0, grade_limit
     # the constant-speed model has no component limits (the paper's has none): the ratings,
     # to set the demand against
     fl = np.asarray(truck.engine.full_load, float)
-    res.kpis["engine_rated_power_kw"] = float(np.max(fl[:, 0] * RPM_TO_RADPS * fl[:, 1])) / 1e3
+    res.kpis["engine_rated_power_kw"] = engine_characteristics(
+        fl[:, 0], fl[:, 1], truck.engine.idle_speed_rpm).max_power_w / 1e3
     res.kpis["em_rated_power_kw"] = truck.eaxle.max_power_w / 1e3
     if out_dir is not None:
         from hatsim.io.export import write_atomically

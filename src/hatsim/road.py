@@ -8,12 +8,11 @@ speed limit hold from the left sample (as in VECTO's distance cycles); the eleva
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from hatsim.errors import HatsimInputError
+from hatsim.errors import HatsimInputError, is_number
 
 MAX_GRADE = 0.30
 """Largest grade hatsim accepts anywhere (30 %)."""
@@ -172,14 +171,13 @@ def paper_profile(*, ramp_length_m: float = math.pi * 1000.0,
     """
     for name, v in (("ramp_length_m", ramp_length_m), ("grade_limit", grade_limit),
                     ("step_m", step_m)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        if not is_number(v):
             raise HatsimInputError(f"{name} = {v!r} must be a number", field=name)
     if isinstance(flat_lengths_m, (str, bytes)) or not hasattr(flat_lengths_m, "__len__") or \
-            any(isinstance(f, bool) or not isinstance(f, numbers.Real) for f in flat_lengths_m):
+            not all(is_number(f) for f in flat_lengths_m):
         raise HatsimInputError(f"flat_lengths_m = {flat_lengths_m!r} must be three lengths in "
                                "[0, inf)", field="flat_lengths_m")
-    if speed_limit_mps is not None and (isinstance(speed_limit_mps, bool) or not isinstance(
-            speed_limit_mps, numbers.Real)):
+    if speed_limit_mps is not None and not is_number(speed_limit_mps):
         raise HatsimInputError(f"speed_limit_mps = {speed_limit_mps!r} must be a number",
                                field="speed_limit_mps")
     if not (0 < grade_limit <= MAX_GRADE):

@@ -40,7 +40,7 @@ import pandas as pd
 from pydantic import Field, ValidationError, model_validator
 
 from hatsim import _kernel as K
-from hatsim.errors import HatsimInputError, from_validation_error
+from hatsim.errors import HatsimInputError, from_validation_error, is_number
 from hatsim.physics import driveline as dl
 from hatsim.physics.axles import axle_geometry
 from hatsim.physics.engine import (CO2_PER_KG_DIESEL, DIESEL_DENSITY_KG_PER_L,
@@ -180,8 +180,7 @@ class PaperStrategy(Strategy):
     name = "paper"
 
     def __init__(self, min_speed_fraction: float = 0.5, assist_acceleration: bool = False):
-        if not isinstance(min_speed_fraction, (int, float)) or isinstance(
-                min_speed_fraction, bool) or not 0 < min_speed_fraction <= 1:
+        if not is_number(min_speed_fraction) or not 0 < min_speed_fraction <= 1:
             raise HatsimInputError(f"min_speed_fraction = {min_speed_fraction!r} is outside "
                                    "the allowed range (0, 1]", field="min_speed_fraction")
         if not isinstance(assist_acceleration, bool):

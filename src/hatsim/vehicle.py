@@ -25,13 +25,12 @@ Presets
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Annotated, Any, Literal
 
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
                       ValidationError, model_validator)
 
-from hatsim.errors import HatsimInputError, from_validation_error
+from hatsim.errors import HatsimInputError, from_validation_error, is_number
 
 G_MPS2 = 9.81
 """Standard gravity used by the paper and by VECTO [m/s^2]."""
@@ -70,7 +69,7 @@ def bounded(lo: float | None = None, hi: float | None = None, *, lo_open: bool =
 
 def _a_number(v):
     """Numbers only: pydantic would take True as 1 and "20" as 20.0."""
-    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+    if not is_number(v):
         raise ValueError("must be a number")
     return v
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hatsim.errors import HatsimInputError
+from hatsim.errors import HatsimInputError, is_number
 from hatsim.road import Route, paper_profile
 from hatsim.simulate import Driver, SimOptions, Strategy, strategy_by_name
 from hatsim.vehicle import Truck, build, preset, with_overrides
@@ -63,11 +63,11 @@ def _route(spec: dict, base: Path, src: str) -> Route:
                                    f"(allowed: {', '.join(sorted(allowed))})", source=src)
         if "flat_lengths_m" in spec:
             fl = spec["flat_lengths_m"]
-            if isinstance(fl, (int, float)) and not isinstance(fl, bool):
+            if is_number(fl):
                 fl = (fl, fl, fl)
             spec["flat_lengths_m"] = tuple(fl) if isinstance(fl, list) else fl
         vl = spec.pop("speed_limit_kmh", None)
-        if vl is not None and (isinstance(vl, bool) or not isinstance(vl, (int, float))):
+        if vl is not None and not is_number(vl):
             raise HatsimInputError(f"route.speed_limit_kmh = {vl!r} must be a number",
                                    source=src)
         try:
@@ -134,7 +134,7 @@ def load_scenario(path: str | Path) -> Scenario:
                                source=src)
     if "cruise_speed_kmh" in dspec:
         v = dspec.pop("cruise_speed_kmh")
-        if not isinstance(v, (int, float)) or isinstance(v, bool):
+        if not is_number(v):
             raise HatsimInputError(f"driver.cruise_speed_kmh = {v!r}: must be a number",
                                    source=src)
         dspec["cruise_speed_mps"] = v / 3.6

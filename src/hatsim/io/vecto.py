@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hatsim.errors import HatsimInputError
+from hatsim.errors import HatsimInputError, is_number
 from hatsim.io import vecto_declaration as decl
 from hatsim.io.vecto_declaration import (AIR_DENSITY_KG_M3, CO2_PER_KG_FUEL,
                                          FUEL_DENSITY_KG_PER_L, GRAVITY_MPS2, LOADINGS,
@@ -204,7 +204,7 @@ def _get(body: dict, key: str, path: Path, kind=None, default=_MISSING, prefix: 
             raise HatsimInputError(f"missing field {label!r}", source=str(path), field=label)
         cur = cur[part]
     if kind is float:
-        if isinstance(cur, bool) or not isinstance(cur, (int, float)) or not math.isfinite(cur):
+        if not is_number(cur) or not math.isfinite(cur):
             raise HatsimInputError(f"{label} = {cur!r} is not a finite number",
                                    source=str(path), field=label)
         return float(cur)
@@ -220,8 +220,6 @@ def _num(body: dict, key: str, path: Path, lo: float, hi: float, default=_MISSIN
     """A finite number ``body[key]`` within [lo, hi] (``lo_open``: (lo, hi]); the message
     names the file, the field, the value and the range."""
     v = _get(body, key, path, float, default=default, prefix=prefix)
-    if default is not _MISSING and v is default:
-        return v
     if v < lo or v > hi or (lo_open and v == lo):
         rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
         raise HatsimInputError(f"{prefix}{key} = {v:g} is outside the allowed range {rng}"
