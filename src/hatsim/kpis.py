@@ -142,6 +142,16 @@ def _ratio(num, den, default):
     return num / den if den > 1.0 else default
 
 
+def _path_efficiency(e_out_j, e_in_j) -> float:
+    """e_out / e_in of an electric path over a trip, NaN where the path carried no energy or
+    delivered none (nothing stored when regenerating into a braking resistor): the trip
+    then says nothing of that path's efficiency."""
+    e_out_j, e_in_j = float(e_out_j), float(e_in_j)
+    if not (e_in_j > 0.0 and e_out_j > 0.0):
+        return float("nan")
+    return min(e_out_j / e_in_j, 1.0)
+
+
 def soc_correction(df, truck) -> dict:
     """Fuel that settles the battery's net energy over a charge-sustaining trip [g].
 
@@ -162,9 +172,11 @@ def soc_correction(df, truck) -> dict:
     eta_motoring its motoring efficiency (wheel energy out / store energy out). This follows
     VECTO's correction of a hybrid's balance with the engine line and the average
     efficiencies of the electric path; the two directions differ so that no strategy is
-    credited more for energy it leaves in the battery than that energy can save. Where the
-    trip never regenerated (or never drove the e-axle), the other direction's efficiency
-    stands in, and 1 where the e-axle never ran.
+    credited more for energy it leaves in the battery than that energy can save. The store's
+    energy counted for the e-axle's paths is its own (the DC auxiliaries' load taken out).
+    Where the trip never stored regenerated energy (a braking resistor took it all) or never
+    drove the e-axle, the other direction's efficiency stands in, and 1 where the e-axle
+    never ran.
     """
     dt = df["dt_s"].to_numpy()
     chem = df["battery_chemical_power_w"].to_numpy()
@@ -176,23 +188,26 @@ def soc_correction(df, truck) -> dict:
     eta_drive = 1.0 - _ratio(float(np.sum(dl_loss[drive] * dt[drive])),
                              float(np.sum(p_in[drive] * dt[drive])), 0.0)
     p_wheel3 = (df["em_power_w"] - df["eaxle_loss_w"]).to_numpy()
+    # the e-axle's share of the store's power: the DC auxiliaries' load taken out
+    chem_em = chem - df["dc_aux_power_w"].to_numpy()
     regen = p_wheel3 < 0
     motoring = p_wheel3 > 0
-    eta_regen = _ratio(float(-np.sum(np.minimum(chem[regen], 0.0) * dt[regen])),
-                       float(-np.sum(p_wheel3[regen] * dt[regen])), float("nan"))
-    eta_motor = _ratio(float(np.sum(p_wheel3[motoring] * dt[motoring])),
-                       float(np.sum(np.maximum(chem[motoring], 0.0) * dt[motoring])),
-                       float("nan"))
+    eta_regen = _path_efficiency(-np.sum(np.minimum(chem_em[regen], 0.0) * dt[regen]),
+                                 -np.sum(p_wheel3[regen] * dt[regen]))
+    eta_motor = _path_efficiency(np.sum(p_wheel3[motoring] * dt[motoring]),
+                                 np.sum(np.maximum(chem_em[motoring], 0.0) * dt[motoring]))
     if not np.isfinite(eta_regen):
         eta_regen = eta_motor if np.isfinite(eta_motor) else 1.0
     if not np.isfinite(eta_motor):
         eta_motor = eta_regen
     if not np.isfinite(k):
         k = 0.0
+    if not 0.0 < eta_drive <= 1.0:
+        eta_drive = 1.0
     if e_net > 0.0:
-        corr = e_net * k / max(eta_drive * eta_regen, 1e-6)
+        corr = e_net * k / (eta_drive * eta_regen)
     else:
-        corr = e_net * k * eta_motor / max(eta_drive, 1e-6)
+        corr = e_net * k * eta_motor / eta_drive
     return {"battery_net_kwh": e_net / J_PER_KWH, "soc_correction_g": corr,
             "engine_line_g_per_kwh": k * J_PER_KWH, "drivetrain_efficiency": eta_drive,
             "regen_efficiency": eta_regen, "motoring_efficiency": eta_motor,

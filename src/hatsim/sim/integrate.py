@@ -165,9 +165,9 @@ def powers(p, tb, st, sv, row):
     p_shaft, p_lem, p_elec, t_m = eaxle.step_powers(p, tb, st, f3, vb_t3, dt)
     row.em_thermal_state = st.eaxle.thermal
     (row.battery_power_w, row.battery_current_a, row.battery_loss_w,
-     row.battery_chemical_power_w, row.em_dump_power_w) = battery.step(p, tb, st, p_elec, dt)
+     row.battery_chemical_power_w, row.em_dump_power_w,
+     row.dc_aux_power_w) = battery.step(p, tb, st, p_elec, dt)
     row.soc = st.battery.soc
-    row.dc_aux_power_w = p.battery.aux_power_w
     row.em_loss_w = p_elec - p_shaft
     p_slip = f2 * (vb_t2 - vbar) + f3 * (vb_t3 - vbar)
     sv.engine_speed_end_radps = w_e_new

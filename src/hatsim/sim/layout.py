@@ -325,7 +325,12 @@ STEP: tuple[Field, ...] = (
     F("f3_max_n", "N", "highest e-axle wheel force (motor, adhesion)"),
     F("f3_min_n", "N", "lowest e-axle wheel force (<= 0: regenerating)"),
     F("f3_adhesion_n", "N", "adhesion limit of the driven trailer axle"),
+    F("f3_draw_max_n", "N", "highest e-axle force whose DC power the battery can supply, the "
+      "motor's no-load losses included (< 0: the motor must generate)"),
     F("trailer_force_n", "N", "e-axle wheel force"),
+    F("pace_accel_mps2", "m/s^2", "acceleration a strategy that plans along a speed profile "
+      "holds the driver to (set by its decision; no limit unless set): the command becomes "
+      "min(driver's, this), never below min(driver's, 0)"),
     # the tractor
     F("drive_wheel_speed_mps", "m/s", "drive wheels' tangential speed at the mid-step"),
     F("tractor_demand_n", "N", "drive-axle force asked for: demand less the e-axle's"),
@@ -380,7 +385,8 @@ OUTPUTS: tuple[Field, ...] = (
     F("battery_power_w", "W", "battery terminal power (> 0 discharging)"),
     F("battery_current_a", "A", "battery current (> 0 discharging)"),
     F("battery_loss_w", "W", "battery ohmic loss"),
-    F("dc_aux_power_w", "W", "the trailer's auxiliary load on the DC bus"),
+    F("dc_aux_power_w", "W", "the trailer's auxiliary load on the DC bus, as served (shed "
+      "where the battery cannot give it)"),
     F("battery_chemical_power_w", "W", "power leaving the battery's store, OCV I (the "
       "unlimited store's draw without a battery)"),
     F("brake_power_w", "W", "service brake power"),

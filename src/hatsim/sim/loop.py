@@ -31,13 +31,16 @@ import numpy as np
 from numba import njit
 
 from hatsim.physics.fuel_lookup import fuel_rate
-from hatsim.sim.compiled import clamp, inline, interp1
+from hatsim.sim.compiled import inline, interp1
 from hatsim.sim.components import axles, battery, driver, eaxle, engine, gearbox, road
 from hatsim.sim.components.driver import MODE_STAND
 from hatsim.sim.integrate import integrate, powers
 from hatsim.sim.signatures import LOOP_SIG
 from hatsim.sim.solve import solve
 from hatsim.sim.tables import scratch, unpack
+
+NO_PACE = 1e9
+"""``pace_accel_mps2`` before the strategy's decision: no pace of its own [m/s^2]."""
 
 
 @inline
@@ -114,9 +117,8 @@ def stand(p, tb, st, sv, row):
     row.n1_n, row.n2_n, row.n3_n, _ = axles.axle_loads_at(p, sv.slope_rad, 0.0, 0.0, 0.0)
     row.fuel_rate_g_per_s, row.fuel_map_outside = fuel_rate(tb.fuel, w_e, t_e)
     (row.battery_power_w, row.battery_current_a, row.battery_loss_w,
-     row.battery_chemical_power_w, _) = battery.step(p, tb, st, 0.0, dt)
+     row.battery_chemical_power_w, _, row.dc_aux_power_w) = battery.step(p, tb, st, 0.0, dt)
     row.soc = st.battery.soc
-    row.dc_aux_power_w = p.battery.aux_power_w
     eaxle.rest(p, tb, st, dt)
     row.em_thermal_state = st.eaxle.thermal
     st.engine.speed_radps = w_e
@@ -195,8 +197,17 @@ def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan)
         # ------------------------------------------------------------ strategy split
         if p.strategy.active > 0:
             sv.flat_force_n = sv.aero_force_n + sv.rolling_force_n / math.cos(sv.slope_rad)
+            sv.pace_accel_mps2 = NO_PACE
             f3 = decide(sv, st, p, fbuf, ibuf, index, sdata, mem, plan)
-            sv.trailer_force_n = clamp(f3, sv.f3_min_n, sv.f3_max_n)
+            a_drv = sv.accel_cmd_mps2
+            if sv.pace_accel_mps2 < a_drv:
+                # the strategy holds the driver to its planned pace: the demand and the
+                # limits at the slower command
+                sv.accel_cmd_mps2 = max(sv.pace_accel_mps2, min(a_drv, 0.0))
+                axles.resistances(p, tb.aero, st, sv)
+                battery.limits(p, tb, st, sv)
+                eaxle.limits(p, tb, st, sv)
+            sv.trailer_force_n = eaxle.hold(p, sv, f3)
         else:
             sv.trailer_force_n = 0.0
         # ------------------------------------------------------------ gearbox

@@ -14,7 +14,7 @@ from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.kpis import DIESEL, FuelSpec, trip_kpis
-from hatsim.params import Driver, EnergyOptions, SimOptions
+from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.sim import layout
 from hatsim.sim.build import loop_inputs
@@ -139,6 +139,7 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
     driver = _validated(Driver, driver, "driver")
     options = _validated(SimOptions, options, "options")
     energy = _validated(EnergyOptions, energy, "energy")
+    check_energy_mode(truck, energy)
     strategy = _strategy(strategy)
     truck = strategy.vehicle(truck)
     records = run_records(truck, route, strategy, driver, options, energy)

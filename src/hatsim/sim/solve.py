@@ -17,6 +17,7 @@ from numba import njit
 
 from hatsim.physics.loads import linear_slip, wheel_tangential_speed
 from hatsim.sim.compiled import curve_torque, inline
+from hatsim.sim.components import eaxle
 from hatsim.sim.components.axles import slip_spin_up_torque
 from hatsim.sim.components.brakes import retarder_wheel_force, service_brake_force
 from hatsim.sim.components.driver import MODE_BRAKE, MODE_COAST, MODE_SHIFT
@@ -279,17 +280,14 @@ def solve(p, tb, st, sv, t_ret_in):
     if p.strategy.blended > 0:
         # blended braking: the e-axle regenerates first, within its range for the step (the
         # motor's, the battery's and the driven axle's adhesion limits); the service brakes
-        # take the rest. Coasting ahead of a lower target, it regenerates up to the planned
-        # coasting deceleration, so the truck follows the coasting envelope it latched on
+        # take the rest. Coasting, the truck coasts as it would without the e-axle (what it
+        # then brakes at the end of the coast is regenerated), so it arrives no later
         room = f3 - sv.f3_min_n
         if f_brake > 0.0 and room > 0.0:
             d = min(f_brake, room)
-            f3 -= d
-            f_brake -= d
-        elif mode == MODE_COAST and st.driver.latched and room > 0.0:
-            excess = (f2 + f3 - f_res) / m_in - a_cmd
-            if excess > 0.0:
-                f3 -= min(m_in * excess, room)
+            f3_new = eaxle.hold(p, sv, f3 - d)
+            f_brake -= f3 - f3_new
+            f3 = f3_new
     # traction limit of the drive axle
     trac = 0
     f2_lim = p.axles.mu2 * n2

@@ -15,7 +15,11 @@ A strategy is a subclass of :class:`Strategy`:
   :data:`hatsim.sim.signatures.DECIDE_SIG`): it sees the step's working values (speed,
   grade, the driver's demand and mode, the e-axle's force range, ...), the components'
   state (gear, engine speed and torque, ...), the truck's parameters and the tables, and
-  returns the e-axle's wheel force [N]; the loop holds it within the e-axle's limits.
+  returns the e-axle's wheel force [N]; the loop holds it within the e-axle's limits. A
+  strategy that plans along a speed profile may also set ``step.pace_accel_mps2``: the
+  driver's acceleration command is then held to it (never above the driver's own, never
+  below the lesser of the driver's and zero), so that the assist relieves the engine
+  instead of accelerating the truck faster than planned.
   Because the decision is called through a function pointer of that fixed type, the loop
   is compiled once for every strategy, including ones defined outside hatsim.
 - ``acts``: False for a strategy whose e-axle never gives force (the loop then does not

@@ -24,15 +24,16 @@ at the speed the step reaches, which differs by a part in 1e5 when the speed cha
 
 @inline
 def limits(p, tb, st, sv):
-    """The electric power the motor may draw and return this step [W, both >= 0] (fills the
-    step record): the battery's terminal limits (voltage, C-rate, SOC window over the step,
-    power transfer) less the auxiliary load's share."""
+    """The electric power the motor may draw and return this step [W] (fills the step
+    record): the battery's terminal limits (voltage, C-rate, SOC window over the step, power
+    transfer) less the auxiliary load's share. The draw is negative where the battery cannot
+    feed the auxiliaries: the motor must then return at least that much."""
     draw = UNLIMITED_W
     give = UNLIMITED_W
     if p.battery.on > 0:
         p_dis, p_chg = power_limits(tb.battery, st.battery.soc, sv.dt_s)
         aux = p.battery.aux_power_w
-        draw = max(p_dis * (1.0 - LIMIT_MARGIN) - aux, 0.0)
+        draw = p_dis * (1.0 - LIMIT_MARGIN) - aux
         if p.strategy.store_regen > 0:
             give = p_chg * (1.0 - LIMIT_MARGIN) + aux
     sv.electric_draw_max_w = draw
@@ -43,14 +44,21 @@ def limits(p, tb, st, sv):
 def step(p, tb, st, p_motor_w, dt):
     """The battery over the step for the motor's DC power ``p_motor_w`` (> 0 drawing):
     (terminal power, current, ohmic loss, chemical power, power dissipated in the braking
-    resistor) [W, A, W, W, W]; updates the SOC."""
+    resistor, auxiliary load served) [W, A, W, W, W, W]; updates the SOC. The auxiliaries are
+    served from what the battery can give beyond the motor's draw, and shed where it cannot
+    (an empty battery at a stop)."""
     dump = 0.0
     if p_motor_w < 0.0 and p.strategy.store_regen <= 0:
         dump = -p_motor_w
         p_motor_w = 0.0
-    p_term = p_motor_w + p.battery.aux_power_w
+    aux = p.battery.aux_power_w
     if p.battery.on <= 0:
-        return p_term, 0.0, 0.0, p_term, dump
+        p_term = p_motor_w + aux
+        return p_term, 0.0, 0.0, p_term, dump, aux
+    if aux > 0.0:
+        p_dis = power_limits(tb.battery, st.battery.soc, dt)[0]
+        aux = min(aux, max(p_dis - p_motor_w, 0.0))
+    p_term = p_motor_w + aux
     soc_new, current, loss, chem = pack_step(tb.battery, st.battery.soc, p_term, dt)
     st.battery.soc = soc_new
-    return p_term, current, loss, chem, dump
+    return p_term, current, loss, chem, dump, aux

@@ -21,6 +21,9 @@ from hatsim.physics.loads import linear_slip, wheel_tangential_speed
 from hatsim.physics.powerbalance import electric_power, em_shaft_power
 from hatsim.sim.compiled import inline
 
+UNLIMITED_N = 1e12
+"""A force limit that never binds [N]."""
+
 
 @inline
 def force_limits(p, tb, thermal, v_t3):
@@ -48,46 +51,77 @@ def force_limits(p, tb, thermal, v_t3):
 
 @inline
 def limits(p, tb, st, sv):
-    """The e-axle's force range for the step (fills the step record): the motor's limits at
-    the fastest the step may go (the truck may accelerate beyond the command, e.g. coasting
-    downhill), so that its power stays within the rating, and the adhesion of the driven
-    axle alone (its share of the trailer group's load)."""
+    """The e-axle's force range for the step (fills the step record): the motor's limits and
+    the battery's at the fastest the trailer wheels may turn over the step (the truck may
+    accelerate beyond the command, e.g. coasting downhill, but is taken no slower than it
+    starts; driving, the wheels turn faster by the slip the force builds, regenerating no
+    faster than without slip), so that the powers stay within them; and the adhesion of the
+    driven axle alone (its share of the trailer group's load).
+
+    ``f3_draw_max_n`` is the highest force whose DC power the battery can supply, the motor's
+    no-load losses included: below zero where a weak regenerating force would still draw
+    (or where the auxiliaries need the motor to generate). A motor that disconnects when
+    asked for no force may still be idle (:func:`hold`)."""
     v = st.vehicle.speed_mps
     e3 = st.tyres.slip3
     a_cmd = sv.accel_cmd_mps2
     dt = sv.dt_s
-    v_t3 = wheel_tangential_speed(max(v + 0.5 * max(a_cmd, st.vehicle.accel_prev_mps2) * dt,
-                                      0.0), e3)
+    v_hi = max(v + 0.5 * max(a_cmd, st.vehicle.accel_prev_mps2, 0.0) * dt, 0.0)
+    v_t3 = wheel_tangential_speed(v_hi, e3)
     f3_max, f3_brk = force_limits(p, tb, st.eaxle.thermal, v_t3)
     n3_driven = sv.n3_n * p.axles.driven_share3
     f3_lim_trac = p.axles.mu3 * n3_driven
+    v_drive = v_t3
     if p.axles.tyre_slip > 0 and f3_max > 0.0:
         # driving at its limit the motor turns faster by the slip that force builds: its
-        # power limit holds at the wheel's mean speed over the step
+        # limits hold at the wheel's mean speed over the step
         e_hi = min(max(linear_slip(min(f3_max, f3_lim_trac), n3_driven,
                                    p.axles.slip_stiffness3), e3), 0.5)
-        f3_max = force_limits(p, tb, st.eaxle.thermal,
-                              v_t3 * (1.0 - e3) / (1.0 - 0.5 * (e3 + e_hi)))[0]
-    # the battery's limits on the DC power, as wheel forces at the same speed (the power of a
-    # given force grows with the speed: at the fastest the step may go, it holds)
+        v_drive = v_hi / (1.0 - 0.5 * (e3 + e_hi))
+        f3_max = force_limits(p, tb, st.eaxle.thermal, v_drive)[0]
+    # regenerating, the (negative) slip may relax to none over the step
+    v_regen = wheel_tangential_speed(v_hi, max(e3, 0.0))
+    if v_regen > v_t3:
+        f3_brk = force_limits(p, tb, st.eaxle.thermal, v_regen)[1]
+    # the battery's limits on the DC power, as wheel forces at the same speeds (the power of
+    # a given force grows with the speed: at the fastest the step may go, it holds)
     ea = p.eaxle
-    if v_t3 > 1e-3:
+    f3_draw = UNLIMITED_N
+    if v_drive > 1e-3:
+        k = ea.ratio / p.axles.radius3_m
         if ea.loss_model > 0:
-            wm = v_t3 / p.axles.radius3_m * ea.ratio
-            k = ea.ratio / p.axles.radius3_m
-            t_draw = torque_from_electric_power(tb.motor.loss, sv.electric_draw_max_w, wm)
+            t_draw = torque_from_electric_power(tb.motor.loss, sv.electric_draw_max_w,
+                                                v_drive * k)
             t_return = torque_from_electric_power(tb.motor.loss, -sv.electric_return_max_w,
-                                                  wm)
-            f3_max = min(f3_max, max(t_draw, 0.0) * k * ea.drive_efficiency)
+                                                  v_regen * k)
+            f3_draw = (t_draw * k * ea.drive_efficiency if t_draw >= 0.0
+                       else t_draw * k / ea.drive_efficiency)
             f3_brk = min(f3_brk, max(-t_return, 0.0) * k / ea.drive_efficiency)
         else:
             eta = ea.drive_efficiency * ea.electric_efficiency
-            f3_max = min(f3_max, sv.electric_draw_max_w * eta / v_t3)
-            f3_brk = min(f3_brk, sv.electric_return_max_w / (eta * v_t3))
+            draw = sv.electric_draw_max_w
+            f3_draw = draw * eta / v_drive if draw >= 0.0 else draw / (eta * v_regen)
+            f3_brk = min(f3_brk, sv.electric_return_max_w / (eta * v_regen))
+    f3_min = -min(f3_brk, f3_lim_trac)
+    f3_max = min(f3_max, f3_lim_trac, f3_draw)
+    if f3_max < 0.0 and ea.disconnect > 0 and sv.electric_draw_max_w >= 0.0:
+        f3_max = 0.0                     # idle and disconnected, it draws nothing
     sv.trailer_wheel_speed_mps = v_t3
     sv.f3_adhesion_n = f3_lim_trac
-    sv.f3_max_n = min(f3_max, f3_lim_trac)
-    sv.f3_min_n = -min(f3_brk, f3_lim_trac)
+    sv.f3_draw_max_n = f3_draw
+    sv.f3_max_n = max(f3_max, f3_min)
+    sv.f3_min_n = f3_min
+
+
+@inline
+def hold(p, sv, f3):
+    """The force the e-axle gives for a requested ``f3`` within its range [N]: a
+    regenerating force too weak to cover the motor's no-load losses where the battery cannot
+    supply them is not given (the motor disconnects) when it may disconnect."""
+    f3 = min(max(f3, sv.f3_min_n), sv.f3_max_n)
+    if sv.f3_draw_max_n < f3 < 0.0 and p.eaxle.disconnect > 0:
+        return 0.0
+    return f3
 
 
 @inline
