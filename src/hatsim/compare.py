@@ -18,7 +18,7 @@ import pandas as pd
 
 from hatsim.errors import HatsimInputError
 from hatsim.kpis import DIESEL, FuelSpec
-from hatsim.params import Driver, EnergyOptions, SimOptions
+from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.strategies import Strategy, strategy_by_name
 from hatsim.vehicle import Truck
@@ -108,6 +108,25 @@ def _strategy(spec) -> Strategy:
                            field="strategies")
 
 
+def _strategy_list(strategies) -> list:
+    """The strategies to run: a sequence of names or Strategy objects, one Strategy, or one
+    string of comma-separated names (as the CLI's --strategies takes them)."""
+    if isinstance(strategies, str):
+        names = [n.strip() for n in strategies.split(",") if n.strip()]
+        if not names:
+            raise HatsimInputError(f"strategies = {strategies!r}: give at least one strategy "
+                                   "name (a list, or comma-separated names)", field="strategies")
+        return names
+    if isinstance(strategies, Strategy):
+        return [strategies]
+    try:
+        return list(strategies)
+    except TypeError:
+        raise HatsimInputError(f"strategies = {strategies!r}: allowed a list of names or "
+                               "Strategy objects, or comma-separated names",
+                               field="strategies") from None
+
+
 def compare(truck: Truck, route: Route, strategies=DEFAULT_STRATEGIES,
             driver: Driver | dict | None = None, options: SimOptions | dict | None = None, *,
             energy: EnergyOptions | dict | None = None, fuel: FuelSpec = DIESEL) -> Comparison:
@@ -119,9 +138,10 @@ def compare(truck: Truck, route: Route, strategies=DEFAULT_STRATEGIES,
         The hybrid (an e-axle and, for the honest figures, a battery); the conventional
         baseline strips them.
     route : Route
-    strategies : sequence of str or Strategy
-        Names (``hatsim.strategies.STRATEGIES``) or built strategies; the conventional
-        baseline is added first when it is missing.
+    strategies : sequence of str or Strategy, or str
+        Names (``hatsim.strategies.STRATEGIES``) or built strategies, or one string of
+        comma-separated names (``"rules"``, ``"paper,rules"``); the conventional baseline is
+        added first when it is missing.
     driver, options, energy, fuel
         As for :func:`hatsim.simulate`.
 
@@ -135,7 +155,9 @@ def compare(truck: Truck, route: Route, strategies=DEFAULT_STRATEGIES,
     from hatsim.sim.run import _validated, simulate
 
     energy = _validated(EnergyOptions, energy, "energy")
-    built = [_strategy(s) for s in strategies]
+    if isinstance(truck, Truck):          # simulate names anything else
+        check_energy_mode(truck, energy)
+    built = [_strategy(s) for s in _strategy_list(strategies)]
     names = [s.name for s in built]
     if len(set(names)) != len(names):
         raise HatsimInputError(f"strategies named twice: {names}", field="strategies")

@@ -12,6 +12,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from hatsim.errors import HatsimInputError
 from hatsim.vehicle import Model, NonNegative, StrictBool, bounded, bounded_int
 
 DEFAULT_ACCEL_KMH = ((0.0, 1.0, -1.0), (25.0, 1.0, -1.0), (50.0, 0.642857143, -1.0),
@@ -118,3 +119,20 @@ class EnergyOptions(Model):
     """Grid (AC) to the battery's terminals [-]: a depot charger's AC/DC conversion, about
     95 % for today's silicon-carbide chargers; the battery's own charging loss is added from
     its model."""
+
+
+def check_energy_mode(truck, energy: EnergyOptions) -> None:
+    """Refuse plug-in mode for a truck without a battery: its e-axle would draw from an
+    unlimited store, and the grid energy reported would recharge nothing.
+
+    Raises
+    ------
+    HatsimInputError
+        ``energy.mode`` is 'plug_in' and ``truck.battery`` is None.
+    """
+    if energy.mode == "plug_in" and getattr(truck, "battery", None) is None:
+        raise HatsimInputError(
+            "energy.mode = 'plug_in': plug-in mode needs a battery, and the truck has none "
+            "(truck.battery is None; its e-axle would draw from an unlimited store): give it "
+            "one (e.g. hatsim.vehicle.electrify_trailer) or use mode 'charge_sustaining'",
+            field="energy.mode")

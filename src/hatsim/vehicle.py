@@ -25,10 +25,12 @@ Presets
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
                       ValidationError, model_validator)
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from hatsim.errors import HatsimInputError, from_validation_error, is_number
 
@@ -93,6 +95,16 @@ class Model(BaseModel):
     """Base of all parameter models: frozen, no unknown fields."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _field_error(model: str, loc: str | tuple, value, message: str) -> ValidationError:
+    """A validation error located at field ``loc`` of ``model`` (a name, or a tuple of names
+    and indices), raised from a model validator so that the error names the field's dotted
+    path (e.g. ``battery.capacity_kwh``) and the value the check saw, as pydantic's own field
+    errors do."""
+    return ValidationError.from_exception_data(model, [InitErrorDetails(
+        type=PydanticCustomError("value_error", "{message}", {"message": message}),
+        loc=loc if isinstance(loc, tuple) else (loc,), input=value)])
 
 
 class Tyres(Model):
@@ -307,7 +319,10 @@ class Motor(Model):
     motor and inverter are P_loss = k0 + k1 |T| + k2 T^2 + k3 w + k4 w^2 (copper, inverter,
     friction and iron), from ``loss_coefficients`` or fitted to an ``efficiency_map``.
     A field left None takes the default motor's value (the constants ``DEFAULT_*`` of
-    :mod:`hatsim.physics.emotor`, each with its source: 210 kW continuous, 350 kW peak).
+    :mod:`hatsim.physics.emotor`, each with its source: 210 kW continuous, 350 kW peak), and
+    is checked as that value: the continuous power and torque must not exceed the peak ones
+    (:func:`motor_ratings`), and an efficiency map must determine the loss model (points with
+    mechanical power at enough distinct torques and speeds).
     """
 
     peak_power_w: bounded(1e3, 2e6, lo_open=True) | None = None
@@ -330,7 +345,119 @@ class Motor(Model):
         if self.efficiency_map is not None and len(self.efficiency_map) < 8:
             raise ValueError("motor.efficiency_map needs at least 8 points to fit the loss "
                              "model")
+        if self.efficiency_map is not None:
+            _check_efficiency_map(self.efficiency_map)
+        if self.loss_coefficients is not None and sum(self.loss_coefficients[:3]) <= 0.0:
+            raise _field_error("Motor", "loss_coefficients", self.loss_coefficients,
+                               "k0 + k1 + k2 = 0: the losses must grow with torque or have a "
+                               "standby part (allowed: k0 + k1 + k2 > 0)")
+        _check_ratings(self)
         return self
+
+
+def motor_ratings(motor: Motor) -> dict[str, float]:
+    """The ratings a :class:`Motor` runs with: its fields, each None one the default motor's
+    (``DEFAULT_*`` of :mod:`hatsim.physics.emotor`), as :func:`hatsim.sim.build.motor_tables_of`
+    resolves them; speeds in rpm."""
+    from hatsim.physics import emotor
+
+    defaults = {"peak_power_w": emotor.DEFAULT_PEAK_POWER_W,
+                "continuous_power_w": emotor.DEFAULT_CONT_POWER_W,
+                "peak_torque_nm": emotor.DEFAULT_PEAK_TORQUE_NM,
+                "continuous_torque_nm": emotor.DEFAULT_CONT_TORQUE_NM,
+                "max_speed_rpm": emotor.DEFAULT_MAX_SPEED_RPM,
+                "peak_duration_s": emotor.DEFAULT_PEAK_DURATION_S}
+    return {k: float(d if getattr(motor, k) is None else getattr(motor, k))
+            for k, d in defaults.items()}
+
+
+def _check_ratings(m: Motor) -> None:
+    """Continuous ratings within the peak ones (a field left None counts as the default
+    motor's, as in the simulation), and a peak rating that heats the motor faster than the
+    continuous one (else the thermal limit has no time constant)."""
+    from hatsim.physics import emotor
+
+    r = motor_ratings(m)
+    for cont, peak, unit in (("continuous_power_w", "peak_power_w", "W"),
+                             ("continuous_torque_nm", "peak_torque_nm", "N m")):
+        if r[cont] <= r[peak]:
+            continue
+
+        def said(name):
+            return (f"{name} = {r[name]:g} {unit}" + ("" if getattr(m, name) is not None else
+                    " (not given: the default motor's)"))
+
+        if getattr(m, cont) is None and getattr(m, peak) is not None:
+            raise _field_error("Motor", peak, r[peak],
+                               f"below {said(cont)}: allowed {peak} >= {cont}; give "
+                               f"{cont} <= {r[peak]:g} {unit} too")
+        low = "(1000" if unit == "W" else "[1"
+        raise _field_error("Motor", cont, r[cont],
+                           f"above {said(peak)}: allowed {low}, {r[peak]:g}] {unit} "
+                           f"({cont} <= {peak})")
+    if m.efficiency_map is not None:
+        mp = _map_array(m.efficiency_map)
+        coeffs = emotor.fit_loss_model(mp[:, 0], mp[:, 1] * RPM_TO_RADPS, mp[:, 2]).coeffs
+    elif m.loss_coefficients is not None:
+        coeffs = [*m.loss_coefficients, r["peak_power_w"] / r["peak_torque_nm"]]
+    else:
+        coeffs = emotor.DEFAULT_LOSS_COEFFS
+    try:
+        emotor.peak_time_constant_s(coeffs, r["peak_torque_nm"], r["peak_power_w"],
+                                    r["continuous_torque_nm"], r["continuous_power_w"],
+                                    r["peak_duration_s"])
+    except HatsimInputError:
+        base_rpm = r["peak_power_w"] / r["peak_torque_nm"] / RPM_TO_RADPS
+        source = ("its efficiency_map" if m.efficiency_map is not None else
+                  "its loss_coefficients" if m.loss_coefficients is not None else
+                  "the default loss model")
+        raise ValueError(
+            f"at the peak base speed (peak_power_w / peak_torque_nm = {base_rpm:.0f} rpm)"
+            f" the peak rating (peak_torque_nm = {r['peak_torque_nm']:g}, peak_power_w = "
+            f"{r['peak_power_w']:g}) loses no more than the continuous one "
+            f"(continuous_torque_nm = {r['continuous_torque_nm']:g}, continuous_power_w = "
+            f"{r['continuous_power_w']:g}) by {source}, so the peak would last for ever: give "
+            "a continuous rating below the peak one (None fields are the default motor's)"
+        ) from None
+
+
+def _map_array(efficiency_map):
+    import numpy as np
+
+    return np.asarray(efficiency_map, dtype=float).reshape(-1, 3)
+
+
+def _check_efficiency_map(efficiency_map) -> None:
+    """An efficiency map the loss model can be fitted to (:func:`hatsim.physics.emotor.
+    fit_loss_model`): every point with mechanical power, and enough distinct torques and
+    speeds to determine the five coefficients k0..k4."""
+    import numpy as np
+
+    from hatsim.physics import emotor
+
+    mp = _map_array(efficiency_map)
+    t, n = mp[:, 0], mp[:, 1]
+    still = np.flatnonzero((t == 0.0) | (n == 0.0))
+    if still.size:
+        i = int(still[0])
+        raise _field_error("Motor", ("efficiency_map", i), efficiency_map[i],
+                           f"point {i} (torque_nm = {t[i]:g}, speed_rpm = {n[i]:g}) has no "
+                           "mechanical power, so it says nothing about the losses: every point "
+                           "needs torque_nm != 0 and speed_rpm > 0")
+    w = n * RPM_TO_RADPS
+    w_fw = float(np.max(np.abs(t * w)) / np.max(np.abs(t)))
+    a = emotor.loss_design_matrix(t, w, w_fw)
+    a = a / np.linalg.norm(a, axis=0)
+    rank = int(np.linalg.matrix_rank(a))
+    if rank < emotor.N_LOSS - 1:
+        pairs = len({(abs(x), y) for x, y in zip(t.tolist(), n.tolist())})
+        raise ValueError(
+            f"motor.efficiency_map is degenerate: its {len(t)} points lie at {pairs} distinct "
+            "(|torque_nm|, speed_rpm) pair(s), "
+            f"{len(set(np.abs(t).tolist()))} torque(s) and {len(set(n.tolist()))} speed(s), "
+            f"which determine only {rank} of the loss model's {emotor.N_LOSS - 1} coefficients "
+            "(k0..k4): give points at >= 3 torques and >= 3 speeds spread over the "
+            "torque-speed plane, or loss_coefficients instead")
 
 
 class EAxle(Model):
@@ -384,7 +511,8 @@ class Battery(Model):
 
     The SOC stays within [``soc_min``, ``soc_max``] (the usable window); the current within
     the C-rate limits and the terminal voltage within the cells' limits. A charge-sustaining
-    trip starts at ``soc_initial``; a plug-in trip at ``soc_max``.
+    trip starts at ``soc_initial``; a plug-in trip at ``soc_max``. The pack must hold at least
+    one string of cells at its voltage (:func:`hatsim.physics.battery.pack_sizes`).
     """
 
     chemistry: Literal["nmc", "lfp"] = "nmc"
@@ -412,7 +540,29 @@ class Battery(Model):
         if not self.soc_min <= self.soc_initial <= self.soc_max:
             raise ValueError(f"battery soc_initial = {self.soc_initial} must lie in the window "
                              f"[{self.soc_min}, {self.soc_max}]")
+        _check_pack_size(self)
         return self
+
+
+def _check_pack_size(b: Battery) -> None:
+    """The pack must hold at least one string of cells in parallel at its voltage
+    (:func:`hatsim.physics.battery.pack_sizes`, as the simulation sizes it)."""
+    from hatsim.physics.battery import CHEMISTRIES, MAX_PACK_VOLTAGE_V, pack_sizes
+
+    chem = CHEMISTRIES[b.chemistry.upper()]
+    try:
+        pack_sizes(chem, b.capacity_kwh, b.nominal_voltage_v)
+    except HatsimInputError as exc:
+        if exc.field != "capacity_kwh":
+            raise ValueError(f"battery: {exc}") from None
+        n_s, _ = pack_sizes(chem, 1e6, min(b.nominal_voltage_v, MAX_PACK_VOLTAGE_V))
+        string_kwh = n_s * chem.nominal_energy_wh / 1000.0
+        raise _field_error(
+            "Battery", "capacity_kwh", b.capacity_kwh,
+            f"less than half a string of {n_s} {chem.name} cells in series ({string_kwh:.4g} "
+            f"kWh) at nominal_voltage_v = {b.nominal_voltage_v:g} V: allowed >= "
+            f"{0.5 * string_kwh:.4g} kWh at that voltage (or a lower nominal_voltage_v)"
+        ) from None
 
 
 class Truck(Model):
@@ -588,7 +738,26 @@ def electrify_trailer(truck: Truck, eaxle: EAxle | dict | None = None,
     With ``keep_gross_mass`` (default) the mass they add comes off the payload, so the
     combination keeps its gross mass (a 40 t truck stays at 40 t); otherwise it is added to
     the trailer. The defaults are the e-trailer of :func:`eu_40t_etrailer`.
+
+    Raises
+    ------
+    HatsimInputError
+        ``truck`` is not a :class:`Truck`, ``eaxle`` or ``battery`` is neither a model, a
+        dict of its fields nor None, or one of their values is out of range.
     """
+    if not isinstance(truck, Truck):
+        raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset("
+                               f"'generic_40t')), not {type(truck).__name__}", source=source,
+                               field="truck")
+    for name, value, model, default in (("eaxle", eaxle, EAxle, "ETRAILER_EAXLE"),
+                                        ("battery", battery, Battery, "ETRAILER_BATTERY")):
+        if not (value is None or isinstance(value, (model, Mapping))):
+            raise HatsimInputError(f"{name} = {value!r}: allowed a hatsim.vehicle.{model.__name__}"
+                                   f", a dict of its fields or None (the e-trailer's default, "
+                                   f"{default})", source=source, field=name)
+    if not isinstance(keep_gross_mass, bool):
+        raise HatsimInputError(f"keep_gross_mass = {keep_gross_mass!r} must be True or False",
+                               source=source, field="keep_gross_mass")
     ea = build(EAxle, dict(ETRAILER_EAXLE) if eaxle is None else
                (eaxle.model_dump() if isinstance(eaxle, EAxle) else dict(eaxle)),
                source=source, prefix="eaxle")

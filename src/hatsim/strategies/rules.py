@@ -73,7 +73,8 @@ class Rules(Strategy):
         Share of the demand above the threshold the motor takes [-].
     soc_low : float, optional
         SOC below which the motor no longer assists (default: 20 % of the window above its
-        bottom) [-].
+        bottom); it must lie in the battery's window [soc_min, soc_max], checked at set-up,
+        where the truck is known [-].
     soc_band : float
         Half-width of the band around the target (the start SOC) below which it recharges [-].
     charge_power_kw : float
@@ -112,6 +113,10 @@ class Rules(Strategy):
         p_rated = engine_characteristics(fl[:, 0], fl[:, 1], eng.idle_speed_rpm).max_power_w
         b = ctx.truck.battery
         soc_min, soc_max = (b.soc_min, b.soc_max) if b is not None else (0.0, 1.0)
+        if self.soc_low is not None and not soc_min <= self.soc_low <= soc_max:
+            raise HatsimInputError(f"strategy 'rules': soc_low = {self.soc_low!r} is outside "
+                                   f"the battery's SOC window (battery.soc_min, soc_max); "
+                                   f"allowed [{soc_min:g}, {soc_max:g}]", field="soc_low")
         target = ctx.soc_target
         soc_low = (soc_min + 0.2 * (soc_max - soc_min)) if self.soc_low is None \
             else self.soc_low
