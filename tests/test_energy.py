@@ -260,7 +260,8 @@ def test_cli_compare(tmp_path):
     d = json.loads(r.stdout)
     assert set(d) == {"conventional", "rules", "ecms"}
     assert d["rules"]["saving_pct"] > 0
-    assert (tmp_path / "out" / "compare.csv").is_file()
+    for name in ("compare.csv", "compare.json", "compare.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 0, name
     bad = subprocess.run(run[:6] + ["conventional,nope"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown strategy 'nope'" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1

@@ -180,9 +180,12 @@ def compare(
             raise HatsimInputError(str(exc), source=str(scenario), field=exc.field) from None
         table = c.to_dict()
         if out is not None:
+            from hatsim.report.figures import strategies_figure
+
             write_atomically(out, {
                 "compare.json": lambda p: p.write_text(dumps(table) + "\n"),
-                "compare.csv": lambda p: c.table.to_csv(p, float_format="%.6g")})
+                "compare.csv": lambda p: c.table.to_csv(p, float_format="%.6g"),
+                "compare.png": lambda p: strategies_figure(c.results, p, sc.name)})
     except HatsimInputError as exc:
         _fail(exc)
     incomplete = [n for n, r in table.items() if not r["completed"]]
@@ -195,7 +198,8 @@ def compare(
         typer.echo(f"{sc.name}: {sc.route.length_m / 1000:.2f} km, {c.energy.mode}")
         typer.echo(text_table(c))
         if out is not None:
-            typer.echo(f"wrote {out / 'compare.json'} and {out / 'compare.csv'}")
+            typer.echo(f"wrote {out / 'compare.json'}, {out / 'compare.csv'} and "
+                       f"{out / 'compare.png'}")
 
 
 @app.command()

@@ -96,3 +96,46 @@ def comparison_figure(x_a, ys_a, x_b, ys_b, labels, path: Path, names=("hatsim",
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def strategies_figure(results, path: Path, title: str = "") -> Path:
+    """What each strategy does on one route: speed, e-axle motor power and SOC against
+    distance (one line per strategy), over the road's elevation.
+
+    Parameters
+    ----------
+    results : dict
+        Strategy name -> :class:`hatsim.sim.result.SimResult` (``Comparison.results``).
+    path : Path
+        PNG to write.
+    """
+    plt = _plt()
+    fig, axs = plt.subplots(4, 1, sharex=True, figsize=(9, 10), constrained_layout=True,
+                            gridspec_kw={"height_ratios": [1, 2, 2, 2]})
+    first = next(iter(results.values())).df
+    km0 = first["distance_m"].to_numpy() / 1000.0
+    axs[0].fill_between(km0, first["elevation_m"], first["elevation_m"].min(),
+                        color="tab:brown", alpha=0.3, lw=0)
+    axs[0].set_ylabel("elevation [m]")
+    axs[0].set_title(title)
+    for name, res in results.items():
+        df = res.df
+        km = df["distance_m"].to_numpy() / 1000.0
+        axs[1].plot(km, df["speed_mps"] * 3.6, lw=0.9, label=name)
+        axs[2].plot(km, df["em_power_w"] / 1000.0, lw=0.7, label=name)
+        if res.truck.battery is not None:
+            axs[3].plot(km, df["soc"], lw=0.9, label=name)
+    axs[1].set_ylabel("speed [km/h]")
+    axs[1].legend(loc="lower right", ncol=3, fontsize=8)
+    axs[2].axhline(0.0, color="k", lw=0.5)
+    axs[2].set_ylabel("e-axle motor [kW]\n(< 0 regenerating)")
+    axs[3].set_ylabel("SOC [-]")
+    axs[3].set_xlabel("distance [km]")
+    if axs[3].lines:
+        axs[3].legend(loc="best", ncol=3, fontsize=8)
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
