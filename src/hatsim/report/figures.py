@@ -98,9 +98,26 @@ def comparison_figure(x_a, ys_a, x_b, ys_b, labels, path: Path, names=("hatsim",
     return path
 
 
+def _binned_mean(km, values, weights, width_km):
+    """Means of ``values`` weighted by ``weights`` (the steps' durations: time means of a
+    power) over distance bins ``width_km`` wide: (bin centres [km], means)."""
+    import numpy as np
+
+    edges = np.arange(km.min(), km.max() + width_km, width_km)
+    if edges.size < 2:
+        return km, values
+    idx = np.clip(np.digitize(km, edges) - 1, 0, edges.size - 2)
+    w = np.bincount(idx, weights, edges.size - 1)
+    v = np.bincount(idx, weights * values, edges.size - 1)
+    keep = w > 0
+    return 0.5 * (edges[:-1] + edges[1:])[keep], v[keep] / w[keep]
+
+
 def strategies_figure(results, path: Path, title: str = "") -> Path:
     """What each strategy does on one route: speed, e-axle motor power and SOC against
-    distance (one line per strategy), over the road's elevation.
+    distance (one line per strategy, the same colour in every panel), over the road's
+    elevation. On routes longer than 5 km the motor power is the time mean over 100 m, so
+    that the strategies can be told apart.
 
     Parameters
     ----------
@@ -118,17 +135,26 @@ def strategies_figure(results, path: Path, title: str = "") -> Path:
                         color="tab:brown", alpha=0.3, lw=0)
     axs[0].set_ylabel("elevation [m]")
     axs[0].set_title(title)
-    for name, res in results.items():
+    binned = km0[-1] - km0[0] > 5.0
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (name, res) in enumerate(results.items()):
         df = res.df
+        c = colours[i % len(colours)]
         km = df["distance_m"].to_numpy() / 1000.0
-        axs[1].plot(km, df["speed_mps"] * 3.6, lw=0.9, label=name)
-        axs[2].plot(km, df["em_power_w"] / 1000.0, lw=0.7, label=name)
+        axs[1].plot(km, df["speed_mps"] * 3.6, lw=0.9, color=c, label=name)
+        p_kw = df["em_power_w"].to_numpy() / 1000.0
+        if binned:
+            axs[2].plot(*_binned_mean(km, p_kw, df["dt_s"].to_numpy(), 0.1), lw=0.8,
+                        color=c, label=name)
+        else:
+            axs[2].plot(km, p_kw, lw=0.8, color=c, label=name)
         if res.truck.battery is not None:
-            axs[3].plot(km, df["soc"], lw=0.9, label=name)
+            axs[3].plot(km, df["soc"], lw=0.9, color=c, label=name)
     axs[1].set_ylabel("speed [km/h]")
     axs[1].legend(loc="lower right", ncol=3, fontsize=8)
     axs[2].axhline(0.0, color="k", lw=0.5)
-    axs[2].set_ylabel("e-axle motor [kW]\n(< 0 regenerating)")
+    axs[2].set_ylabel("e-axle motor [kW]\n(< 0 regenerating)"
+                      + ("\nmean over 100 m" if binned else ""))
     axs[3].set_ylabel("SOC [-]")
     axs[3].set_xlabel("distance [km]")
     if axs[3].lines:
