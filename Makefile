@@ -25,6 +25,7 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 demo: $(STAMP_RUN)
 	$(BIN)/hatsim paper --out out/paper
 	$(BIN)/hatsim run examples/paper_80kmh.toml --out out/paper_timedomain
+	$(BIN)/hatsim compare examples/etrailer_paper_hill.toml --out out/etrailer_compare
 	@echo "demo outputs in out/"
 
 test: $(STAMP_TEST)

@@ -265,3 +265,19 @@ def test_cli_compare(tmp_path):
     bad = subprocess.run(run[:6] + ["conventional,nope"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown strategy 'nope'" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_the_etrailer_example_runs_and_its_summary_gives_the_soc(tmp_path, capsys):
+    from pathlib import Path
+
+    from hatsim.cli import main
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "etrailer_paper_hill.toml"
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(example), "--out", str(tmp_path / "run")])
+    assert ei.value.code == 0
+    line = capsys.readouterr().out.strip()
+    assert "SOC 0.500 -> " in line and "L/100km corrected to the start SOC" in line
+    k = json.loads((tmp_path / "run" / "kpis.json").read_text())
+    assert k["strategy"] == "ecms" and k["energy_mode"] == "charge_sustaining"
+    assert k["fuel_corrected_l_per_100km"] > k["fuel_l_per_100km"] or k["soc_end"] >= 0.5

@@ -137,8 +137,16 @@ def run(
         typer.echo(dumps(res.kpis))
     else:
         k = res.kpis
+        fuel = f"fuel {k['fuel_l_per_100km']:.1f} L/100km"
+        if k.get("soc_start") is not None:
+            fuel += f", SOC {k['soc_start']:.3f} -> {k['soc_end']:.3f}"
+            if k.get("energy_mode") == "plug_in":
+                fuel += f", {k['grid_energy_kwh']:.1f} kWh from the grid"
+            elif "fuel_corrected_l_per_100km" in k:
+                fuel += (f" ({k['fuel_corrected_l_per_100km']:.1f} L/100km corrected to the "
+                         "start SOC)")
         typer.echo(f"{sc.name}: {k['distance_km']:.2f} km in {k['trip_time_s']:.0f} s "
-                   f"({k['mean_speed_kmh']:.1f} km/h), fuel {k['fuel_l_per_100km']:.1f} L/100km, "
+                   f"({k['mean_speed_kmh']:.1f} km/h), {fuel}, "
                    f"peak e-axle {k['peak_em_power_kw']:.0f} kW; wrote {out}/")
 
 
