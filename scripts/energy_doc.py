@@ -12,7 +12,6 @@ needs over the hill. The tables are written into the doc between its ``<!-- BEGI
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,8 @@ from hatsim.params import Driver
 from hatsim.report.figures import _plt, strategies_figure
 from hatsim.strategies import PaperStrategy
 from hatsim.vehicle import with_overrides
+
+from docblocks import write_blocks  # scripts/docblocks.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "energy.md"
@@ -112,16 +113,6 @@ def plug_in_laps(truck, rd, gross_t: float) -> tuple[str, list]:
                     + " | ".join(f"{t.loc[k, 'saving_pct']:+.1f} %" for k in PLUG_IN)
                     + f" | {t.loc['dp', 'soc_end']:.2f} | {t.loc['dp', 'grid_energy_kwh']:.0f} |")
     return "\n".join(rows), pts
-
-
-def write_blocks(doc: Path, blocks: dict[str, str]) -> None:
-    text = doc.read_text(encoding="utf-8")
-    for name, body in blocks.items():
-        pat = re.compile(rf"(<!-- BEGIN {name} -->\n)(?:.*?\n)?(<!-- END {name} -->)", re.S)
-        if not pat.search(text):
-            raise SystemExit(f"{doc}: no <!-- BEGIN {name} --> ... <!-- END {name} --> block")
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
-    doc.write_text(text, encoding="utf-8")
 
 
 def main() -> None:

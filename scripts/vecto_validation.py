@@ -13,7 +13,6 @@ figure to ``docs/img/vecto_rd_reference.png`` (speed, gear and engine power agai
 from __future__ import annotations
 
 import argparse
-import re
 import tempfile
 from pathlib import Path
 
@@ -22,6 +21,8 @@ import numpy as np
 from hatsim.io.vecto import read_vmod, read_vsum, vsum_row, write_job_variant
 from hatsim.report.figures import comparison_figure
 from hatsim.vecto_run import run_vecto
+
+from docblocks import write_blocks  # scripts/docblocks.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "vecto-validation.md"
@@ -128,16 +129,6 @@ def bridge_table(runs, zk, vs) -> str:
         "| --- | --- | --- | --- |",
         f"| test-folder job | {e22:.2f} | {e301:.2f} ({_pct(e301, e22)}) | "
         f"{runs[ref]['e_brake_kwh']:.2f} ({_pct(runs[ref]['e_brake_kwh'], e22)}) |"])
-
-
-def write_blocks(doc: Path, blocks: dict[str, str]) -> None:
-    text = doc.read_text(encoding="utf-8")
-    for name, body in blocks.items():
-        pat = re.compile(rf"(<!-- BEGIN {name} -->\n)(?:.*?\n)?(<!-- END {name} -->)", re.S)
-        if not pat.search(text):
-            raise SystemExit(f"{doc}: no <!-- BEGIN {name} --> ... <!-- END {name} --> block")
-        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
-    doc.write_text(text, encoding="utf-8")
 
 
 def main() -> None:

@@ -49,6 +49,16 @@ def paper_figure(series, path: Path, title: str = "") -> Path:
     return path
 
 
+def _save(plt, fig, axs, path) -> Path:
+    """Grid every panel, write the figure to ``path`` (PNG) and close it."""
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def timeseries_figure(df, path: Path, title: str = "") -> Path:
     """Speed, gear, engine and e-axle power, and elevation against distance of a simulation."""
     plt = _plt()
@@ -69,12 +79,7 @@ def timeseries_figure(df, path: Path, title: str = "") -> Path:
     axs[3].plot(km, df["elevation_m"], color="tab:brown")
     axs[3].set_ylabel("elevation [m]")
     axs[3].set_xlabel("distance [km]")
-    for ax in axs:
-        ax.grid(alpha=0.3)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, axs, path)
 
 
 def comparison_figure(x_a, ys_a, x_b, ys_b, labels, path: Path, names=("hatsim", "VECTO"),
@@ -159,9 +164,4 @@ def strategies_figure(results, path: Path, title: str = "") -> Path:
     axs[3].set_xlabel("distance [km]")
     if axs[3].lines:
         axs[3].legend(loc="best", ncol=3, fontsize=8)
-    for ax in axs:
-        ax.grid(alpha=0.3)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, axs, path)
