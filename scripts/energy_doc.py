@@ -21,7 +21,7 @@ from hatsim.compare import DEFAULT_STRATEGIES, compare
 from hatsim.io.vecto import read_vdri
 from hatsim.params import Driver
 from hatsim.report.figures import _plt, strategies_figure
-from hatsim.strategies import PaperStrategy
+from hatsim.strategies import Kingpin, PaperStrategy, Rules
 from hatsim.vehicle import with_overrides
 
 from docblocks import write_blocks  # scripts/docblocks.py, beside this script
@@ -115,6 +115,25 @@ def plug_in_laps(truck, rd, gross_t: float) -> tuple[str, list]:
     return "\n".join(rows), pts
 
 
+def plug_in_causal(trucks, rd) -> str:
+    """The causal strategies set for plug-in use (a neutral trailer; assist from a low
+    threshold), one and two laps, each truck."""
+    variants = (("kingpin(share=1)", Kingpin(share=1.0)),
+                ("rules(assist_above=0.2)", Rules(assist_above=0.2)))
+    rows = ["| gross t | laps | km | strategy | saving | SOC at the end | motor out kWh |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for truck in trucks:
+        for n in (1, 2):
+            route = laps(rd, n)
+            base = simulate(truck, route, "conventional", DRIVER).kpis["fuel_g"]
+            for label, strategy in variants:
+                k = simulate(truck, route, strategy, DRIVER, energy={"mode": "plug_in"}).kpis
+                rows.append(f"| {truck.mass_kg / 1000:.1f} | {n} | {route.length_m / 1000:.0f} "
+                            f"| {label} | {100 * (1 - k['fuel_g'] / base):+.1f} % | "
+                            f"{k['soc_end']:.2f} | {k['em_energy_out_kwh']:.1f} |")
+    return "\n".join(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", type=Path, default=ROOT.parent / "shared" / "data" / "vecto")
@@ -145,6 +164,7 @@ def main() -> None:
     rows40, pts40 = plug_in_laps(truck, rd, truck.mass_kg / 1000.0)
     rows27, pts27 = plug_in_laps(light, rd, light.mass_kg / 1000.0)
     blocks["plugin"] = head + "\n" + rows40 + "\n" + rows27
+    blocks["plugin_causal"] = plug_in_causal((truck, light), rd)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     for pts, ls, label in ((pts40, "-", "40 t"), (pts27, "--", "26.8 t")):
