@@ -123,6 +123,8 @@ def test_energy_bookkeeping_closes_with_the_battery(etrailer, paper_comparison):
     (PaperStrategy(assist_acceleration=True),
      {"eaxle": {"motor": {"peak_duration_s": 5.0}}}, "stops"),
     ("rules", {"battery": {"chemistry": "lfp", "soc_initial": 0.15}}, "stops"),
+    (PaperStrategy(assist_acceleration=True),
+     {"eaxle": {"motor": {"peak_duration_s": 5.0}}}, "stops-2s"),
 ])
 def test_limits_hold(etrailer, strategy, truck_kw, road):
     from hatsim.vehicle import with_overrides
@@ -134,7 +136,8 @@ def test_limits_hold(etrailer, strategy, truck_kw, road):
         s = np.arange(0.0, 8001.0, 250.0)
         stop = np.where((s % 1000 == 0) & (s > 0) & (s < 8000), 15.0, 0.0)
         route = Route.from_grade(s, 0.02 * np.sin(s / 900.0), stop_s=stop, name="stops")
-    res = simulate(truck, route, strategy, Driver(cruise_speed_mps=70 / 3.6))
+    options = {"dt_max_s": 2.0, "ds_max_m": 20.0} if road.endswith("-2s") else None
+    res = simulate(truck, route, strategy, Driver(cruise_speed_mps=70 / 3.6), options)
     df = res.df
     assert res.kpis["completed"]
     b = truck.battery
@@ -165,7 +168,7 @@ def test_limits_hold(etrailer, strategy, truck_kw, road):
     t_cap = np.array([max(emotor.torque_limits(mt, x, 0.0)) for x in w])
     assert np.all(np.abs(t_m) <= t_cap * 1.02 + 1.0)
     assert np.all(np.abs(df["em_power_w"]) <= mt.ratings[emotor.R_PEAK_POWER_W] * 1.02)
-    assert df["em_thermal_state"].max() <= 1.05
+    assert df["em_thermal_state"].max() <= 1.0 + 1e-9
     # the driven axle's adhesion (its share of the trailer group's load)
     share = truck.trailer.driven_axles / truck.trailer.axles
     adh = truck.tyres_trailer.mu_peak * df["n3_n"].to_numpy() * share

@@ -532,3 +532,19 @@ def test_no_reference_counting_in_the_loop():
     bodies = re.findall(r"\ndefine [^\n]*@_ZN(?!7cpython)[^\n]*_drive[^\n]*\{(.*?)\n\}", ir, re.S)
     assert len(bodies) == 1
     assert "@NRT_incref" not in bodies[0] and "@NRT_decref" not in bodies[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(x0=st.floats(0.0, 0.99), dt=st.floats(0.01, 5.0), rpm=st.floats(500.0, 10000.0))
+def test_running_at_the_limits_read_at_limit_state_never_overheats(x0, dt, rpm):
+    # a step at the motoring envelope read at limit_state ends at or below 1, however long
+    w = rpm * em.RPM_TO_RADPS
+    x = x0
+    for _ in range(40):
+        x_lim = em.limit_state(MOTOR, x, w, dt)
+        assert x_lim >= x
+        t = em.torque_limits(MOTOR, w, x_lim)[0]
+        x = em.thermal_step(MOTOR, x, em.loss_power(MOTOR.loss, t, w), w, dt)
+        assert x <= 1.0 + 1e-12
+    # on a vanishing step the limits are read at the state itself
+    assert em.limit_state(MOTOR, x0, w, 0.0) == pytest.approx(x0, abs=1e-12)

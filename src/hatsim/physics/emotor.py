@@ -563,6 +563,18 @@ def thermal_step(tables, x, p_loss_w, omega, dt_s):
 
 
 @register_jitable
+def limit_state(tables, x, omega, dt_s):
+    """The thermal state a step's torque limits are read at [-]: the larger of x and the
+    state the step would end at if it ran at the limits read at x (:func:`thermal_step` at
+    the motoring envelope's loss). A step that would heat the motor through its derating
+    band is derated from its start, so x stays at or below 1 whatever the step's length;
+    on short steps the two differ by the step's heating, a part in dt / tau."""
+    t_lim = torque_limits(tables, omega, x)[0]
+    x_end = thermal_step(tables, x, loss_power(tables.loss, t_lim, omega), omega, dt_s)
+    return max(x, x_end)
+
+
+@register_jitable
 def time_to_hot_s(tables, x, p_loss_w, omega):
     """Time until x reaches 1 at a constant loss and speed [s]: tau ln((u - x) / (u - 1)),
     u = P_loss / P_loss,cont(omega) (from :func:`thermal_step`'s solution); 0 when x >= 1,

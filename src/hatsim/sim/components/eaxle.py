@@ -16,7 +16,8 @@ Asked for no force, a motor that disconnects draws nothing.
 from __future__ import annotations
 
 from hatsim.physics.emotor import electric_power as motor_electric_power
-from hatsim.physics.emotor import thermal_step, torque_from_electric_power, torque_limits
+from hatsim.physics.emotor import (limit_state, thermal_step, torque_from_electric_power,
+                                   torque_limits)
 from hatsim.physics.loads import linear_slip, wheel_tangential_speed
 from hatsim.physics.powerbalance import electric_power, em_shaft_power
 from hatsim.sim.compiled import inline
@@ -56,7 +57,9 @@ def limits(p, tb, st, sv):
     accelerate beyond the command, e.g. coasting downhill, but is taken no slower than it
     starts; driving, the wheels turn faster by the slip the force builds, regenerating no
     faster than without slip), so that the powers stay within them; and the adhesion of the
-    driven axle alone (its share of the trailer group's load).
+    driven axle alone (its share of the trailer group's load). The motor's envelope is read
+    at the thermal state the step would reach at it (:func:`hatsim.physics.emotor.
+    limit_state`), so that a long step does not overheat it.
 
     ``f3_draw_max_n`` is the highest force whose DC power the battery can supply, the motor's
     no-load losses included: below zero where a weak regenerating force would still draw
@@ -68,7 +71,10 @@ def limits(p, tb, st, sv):
     dt = sv.dt_s
     v_hi = max(v + 0.5 * max(a_cmd, st.vehicle.accel_prev_mps2, 0.0) * dt, 0.0)
     v_t3 = wheel_tangential_speed(v_hi, e3)
-    f3_max, f3_brk = force_limits(p, tb, st.eaxle.thermal, v_t3)
+    x = st.eaxle.thermal
+    if p.eaxle.loss_model > 0 and p.eaxle.on > 0:
+        x = limit_state(tb.motor, x, v_t3 / p.axles.radius3_m * p.eaxle.ratio, dt)
+    f3_max, f3_brk = force_limits(p, tb, x, v_t3)
     n3_driven = sv.n3_n * p.axles.driven_share3
     f3_lim_trac = p.axles.mu3 * n3_driven
     v_drive = v_t3
@@ -78,11 +84,11 @@ def limits(p, tb, st, sv):
         e_hi = min(max(linear_slip(min(f3_max, f3_lim_trac), n3_driven,
                                    p.axles.slip_stiffness3), e3), 0.5)
         v_drive = v_hi / (1.0 - 0.5 * (e3 + e_hi))
-        f3_max = force_limits(p, tb, st.eaxle.thermal, v_drive)[0]
+        f3_max = force_limits(p, tb, x, v_drive)[0]
     # regenerating, the (negative) slip may relax to none over the step
     v_regen = wheel_tangential_speed(v_hi, max(e3, 0.0))
     if v_regen > v_t3:
-        f3_brk = force_limits(p, tb, st.eaxle.thermal, v_regen)[1]
+        f3_brk = force_limits(p, tb, x, v_regen)[1]
     # the battery's limits on the DC power, as wheel forces at the same speeds (the power of
     # a given force grows with the speed: at the fastest the step may go, it holds)
     ea = p.eaxle
