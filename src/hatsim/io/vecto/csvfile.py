@@ -6,7 +6,7 @@ results) goes through :func:`read_vecto_csv`, which applies one set of rules
 (``shared/data/vecto/formats/index.md``):
 
 - The text is UTF-8, with or without a byte-order mark; stray non-UTF-8 bytes (the Latin-1
-  ``²`` in ``.vacc`` headers) are replaced.
+  ``²`` in ``.vacc`` headers) are replaced. A file with a NUL byte is not text and is refused.
 - Comma-separated, dot decimal, no quoting: a ``"`` is an ordinary character.
 - A line whose first non-blank character is ``#`` is a comment. Blank lines, and lines whose
   cells are all empty (``,,,``), are skipped.
@@ -67,6 +67,11 @@ def read_text(path: str | Path, missing: str = "file not found") -> str:
     str
         The text decoded as UTF-8, a leading byte-order mark removed and stray non-UTF-8
         bytes replaced by U+FFFD.
+
+    Raises
+    ------
+    HatsimInputError
+        The file is missing or unreadable, or holds a NUL byte (it is not text).
     """
     path = Path(path)
     if not path.is_file():
@@ -75,6 +80,11 @@ def read_text(path: str | Path, missing: str = "file not found") -> str:
         data = path.read_bytes()
     except OSError as exc:
         raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=str(path)) from None
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise HatsimInputError(f"not a text file: byte {nul + 1} is a NUL "
+                               "(a binary file, or text saved as UTF-16; save it as UTF-8 "
+                               "text)", source=str(path))
     return data.decode("utf-8-sig", errors="replace")
 
 
