@@ -285,3 +285,226 @@ def paper_segments(route: Route, ramp_length_m: float, flat_lengths_m) -> np.nda
     edges = np.array([f1, f1 + ramp_length_m, f1 + ramp_length_m + f2,
                       f1 + 2 * ramp_length_m + f2])
     return np.searchsorted(edges, route.distance_m, side="left").astype(int)
+
+
+# --- profiles from measured points: smoothing, resampling, summary ---------------------------
+
+MAX_SMOOTHING_M = 5000.0
+"""Largest smoothing length a route may ask for [m]."""
+MAX_STEP_M = 1000.0
+"""Largest resampling step [m]."""
+
+
+def smooth_elevation(elevation_m, step_m: float, smoothing_m: float) -> np.ndarray:
+    """Elevation on a uniform distance grid smoothed by a Gaussian kernel [m].
+
+    The kernel's standard deviation is ``smoothing_m`` in distance (``smoothing_m / step_m``
+    samples); the ends are extended with their own value (``scipy.ndimage.gaussian_filter1d``,
+    ``mode="nearest"``), so a road does not bend down or up at its ends. A Gaussian has no
+    side lobes: unlike a moving average it does not let short-wave noise through with its sign
+    flipped, and the grade of the result (its derivative) is smooth as well. The kernel is
+    cut at 4 standard deviations.
+
+    Parameters
+    ----------
+    elevation_m : 1-D array
+        Elevation at uniformly spaced distances [m].
+    step_m : float
+        The grid's spacing, > 0 [m].
+    smoothing_m : float
+        Standard deviation of the kernel [m]; 0 returns the elevation unchanged.
+    """
+    z = np.asarray(elevation_m, dtype=float)
+    if smoothing_m <= 0 or z.size < 3:
+        return z.copy()
+    from scipy.ndimage import gaussian_filter1d
+
+    return gaussian_filter1d(z, smoothing_m / step_m, mode="nearest", truncate=4.0)
+
+
+def uniform_grid(distance_m, step_m: float, keep_m=()) -> np.ndarray:
+    """Distances from the first to the last of ``distance_m`` every ``step_m``, the last
+    distance included (the last step is between half a step and one and a half), plus the
+    distances ``keep_m`` (stops) [m]."""
+    s = np.asarray(distance_m, dtype=float)
+    n = int(np.floor((s[-1] - s[0]) / step_m + 1e-9))
+    grid = s[0] + step_m * np.arange(n + 1)
+    grid = np.concatenate([grid[grid < s[-1] - 0.5 * step_m], [s[-1]],
+                           np.asarray(keep_m, dtype=float)])
+    return np.unique(grid)
+
+
+def held_minimum(distance_m, values, grid_m) -> np.ndarray:
+    """The smallest of step-wise values (each holding from its distance to the next) over
+    each interval of a new grid, held from each grid point [-].
+
+    A speed limit resampled this way is never raised: a short stretch with a lower limit
+    between two grid points keeps its limit on the whole interval.
+
+    Parameters
+    ----------
+    distance_m : 1-D array
+        Strictly increasing distances of the values [m].
+    values : 1-D array
+        Value from each distance to the next.
+    grid_m : 1-D array
+        Strictly increasing distances of the result, within ``distance_m``'s range [m].
+    """
+    s = np.asarray(distance_m, float)
+    v = np.asarray(values, float)
+    g = np.asarray(grid_m, float)
+    start = np.clip(np.searchsorted(s, g, side="right") - 1, 0, s.size - 1)
+    end = np.maximum(np.searchsorted(s, np.append(g[1:], np.inf), side="left"), start + 1)
+    padded = np.append(v, np.inf)
+    pairs = np.column_stack([start, np.minimum(end, s.size)]).ravel()
+    return np.minimum.reduceat(padded, pairs)[::2]
+
+
+def resample_profile(distance_m, elevation_m, *, speed_limit_mps=None, stop_s=None,
+                     step_m: float | None = None, smoothing_m: float = 0.0, name: str = "route"):
+    """A road's measured points resampled to a uniform step and their elevation smoothed.
+
+    The elevation is interpolated linearly onto the grid (:func:`uniform_grid`, the stops'
+    distances kept), then smoothed (:func:`smooth_elevation`); speed limits take the lowest
+    limit over each new interval (:func:`held_minimum`); stops stay at their distances.
+    Without ``step_m`` the points are kept as they are, and a smoothing, if asked for, is
+    applied on a 1 m grid and read back at the points.
+
+    Parameters
+    ----------
+    distance_m, elevation_m : 1-D arrays
+        Strictly increasing distances and their elevations [m].
+    speed_limit_mps, stop_s : 1-D arrays, optional
+        As in :class:`Route`.
+    step_m : float, optional
+        Spacing of the resampled road, (0, MAX_STEP_M] [m].
+    smoothing_m : float
+        Standard deviation of the Gaussian smoothing, [0, MAX_SMOOTHING_M] [m].
+    name : str
+        The road's name, for messages.
+
+    Returns
+    -------
+    (distance_m, elevation_m, speed_limit_mps, stop_s) : four 1-D arrays
+    """
+    src = f"route {name!r}"
+    for key, v, hi, lo_open in (("step_m", step_m, MAX_STEP_M, True),
+                                ("smoothing_m", smoothing_m, MAX_SMOOTHING_M, False)):
+        if v is None:
+            continue
+        if not is_number(v) or not (v > 0 if lo_open else v >= 0) or not v <= hi:
+            rng = f"(0, {hi:g}]" if lo_open else f"[0, {hi:g}]"
+            raise HatsimInputError(f"{key} = {v!r} is outside the allowed range {rng} m",
+                                   source=src, field=key)
+    s = np.asarray(distance_m, float)
+    z = np.asarray(elevation_m, float)
+    n = s.size
+    vl = np.full(n, np.inf) if speed_limit_mps is None else np.asarray(speed_limit_mps, float)
+    st = np.zeros(n) if stop_s is None else np.asarray(stop_s, float)
+    if step_m is None and not smoothing_m:
+        return s, z, vl, st
+    stops_at = s[st > 0]
+    fine = step_m if step_m is not None else 1.0
+    # smoothed on a grid of equal steps that covers the road (the kernel counts samples),
+    # then read at the route's samples: the uniform step, the end and the stops
+    n = int(np.ceil((s[-1] - s[0]) / fine - 1e-9))
+    u = s[0] + fine * np.arange(n + 1)
+    zu = smooth_elevation(np.interp(u, s, z), fine, float(smoothing_m or 0.0))
+    if step_m is None:
+        return s, np.interp(s, u, zu), vl, st
+    grid = uniform_grid(s, fine, stops_at)
+    zg = np.interp(grid, u, zu)
+    stg = np.zeros(grid.size)
+    stg[np.searchsorted(grid, stops_at)] = st[st > 0]
+    return grid, zg, held_minimum(s, vl, grid), stg
+
+
+def profile_route(distance_m, elevation_m, *, speed_limit_mps=None, stop_s=None,
+                  step_m: float | None = None, smoothing_m: float = 0.0,
+                  name: str = "route") -> Route:
+    """A :class:`Route` from a road's measured points, resampled and smoothed by
+    :func:`resample_profile`; the Route then takes the grade from the smoothed elevation
+    (:func:`grade_from_elevation`)."""
+    s, z, vl, st = resample_profile(distance_m, elevation_m, speed_limit_mps=speed_limit_mps,
+                                    stop_s=stop_s, step_m=step_m, smoothing_m=smoothing_m,
+                                    name=name)
+    return Route(s, z, speed_limit_mps=vl, stop_s=st, name=name)
+
+
+SUSTAINED_M = 500.0
+"""Length over which ``route_summary`` reports the steepest sustained grade [m]."""
+GRADE_BINS_PCT = (-np.inf, -8.0, -6.0, -4.0, -2.0, -0.5, 0.5, 2.0, 4.0, 6.0, 8.0, np.inf)
+"""Edges of the grade histogram of ``route_summary`` [%]."""
+
+
+def sustained_grade(distance_m, elevation_m, window_m: float = SUSTAINED_M):
+    """The steepest rise and fall over any ``window_m`` of a road: max and min over s of
+    (z(s + w) - z(s)) / w, with z linear between samples [-].
+
+    On a piecewise-linear elevation the chord over a sliding window is piecewise linear in
+    s, so its extremes lie where one end of the window sits on a sample: both families of
+    positions are evaluated, exactly.
+
+    Returns
+    -------
+    (float, float)
+        Steepest sustained rise and fall (fractions; the fall is negative on a descent);
+        NaN for both when the road is shorter than ``window_m``.
+    """
+    s = np.asarray(distance_m, float)
+    z = np.asarray(elevation_m, float)
+    if s[-1] - s[0] < window_m:
+        return float("nan"), float("nan")
+    starts = np.concatenate([s, s - window_m])
+    starts = starts[(starts >= s[0]) & (starts <= s[-1] - window_m)]
+    chord = (np.interp(starts + window_m, s, z) - np.interp(starts, s, z)) / window_m
+    return float(chord.max()), float(chord.min())
+
+
+def route_summary(route: Route, *, window_m: float = SUSTAINED_M) -> dict:
+    """Length, climb, descent, grade histogram and steepest sustained grades of a route.
+
+    Parameters
+    ----------
+    route : Route
+        The profile a run uses (smoothed and resampled by its reader).
+    window_m : float
+        Length of the sustained grade [m].
+
+    Returns
+    -------
+    dict
+        ``length_m``; ``climb_m`` and ``descent_m`` (sums of the rises and falls between
+        samples, both >= 0); ``max_grade_500m`` and ``min_grade_500m`` (fractions, NaN when
+        the road is shorter than the window); ``max_grade`` and ``min_grade`` between
+        samples; ``elevation_min_m``, ``elevation_max_m``; ``grade_histogram``: one entry per
+        bin of :data:`GRADE_BINS_PCT` with ``from_pct``, ``to_pct``, ``length_m`` and
+        ``share`` of the length; ``samples``.
+    """
+    s, z = route.distance_m, route.elevation_m
+    dz = np.diff(z)
+    ds = np.diff(s)
+    g = route.grade[:-1]
+    up, down = sustained_grade(s, z, window_m)
+    length = route.length_m
+    edges = np.asarray(GRADE_BINS_PCT)
+    which = np.clip(np.searchsorted(edges, 100 * g, side="right") - 1, 0, edges.size - 2)
+    per_bin = np.bincount(which, weights=ds, minlength=edges.size - 1)
+    key = f"{window_m:g}m"
+    return {
+        "name": route.name,
+        "length_m": length,
+        "climb_m": float(dz[dz > 0].sum()),
+        "descent_m": float(-dz[dz < 0].sum()),
+        f"max_grade_{key}": up,
+        f"min_grade_{key}": down,
+        "max_grade": float(g.max()),
+        "min_grade": float(g.min()),
+        "elevation_min_m": float(z.min()),
+        "elevation_max_m": float(z.max()),
+        "samples": int(s.size),
+        "grade_histogram": [
+            {"from_pct": float(lo), "to_pct": float(hi), "length_m": float(m),
+             "share": float(m / length) if length > 0 else 0.0}
+            for lo, hi, m in zip(edges[:-1], edges[1:], per_bin)],
+    }
