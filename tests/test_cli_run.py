@@ -65,7 +65,7 @@ def test_run_writes_timeseries_and_kpis(tmp_path, capsys):
     ("[route]\nramp_length_m = 1e-6\n", "shorter than 10 steps"),
     ("[route]\nspeed_limit_kmh = 0\n", "below 1 km/h everywhere: the truck would not move"),
     ("[route]\nkind = 'vdri'\npath = 5\n", "route.path = 5 must be a file name"),
-    ("[route]\nkind = 'vdri'\npath = '.'\n", "is a folder, not a cycle file"),
+    ("[route]\nkind = 'vdri'\npath = '.'\n", "is a folder, not a route file"),
     ("[driver]\naccel_table = []\n", "accel_table needs at least one row"),
     ("[driver]\naccel_table = [[30, 0.5, -0.5], [0, 1.0, -1.0]]\n",
      "accel_table speeds must increase"),

@@ -240,6 +240,81 @@ def vecto(
                    f"CO2 {k['co2_g_per_km']:.0f} g/km")
 
 
+@app.command()
+def route(
+    file: Path = typer.Argument(..., help="Route file (.gpx, .csv, .vdri) or a scenario "
+                                "(.toml: its route, with its options)."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as one JSON "
+                                  "object."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for route.png and "
+                                       "route.json."),
+    smoothing_m: Optional[float] = typer.Option(None, "--smoothing-m", help="Standard "
+                                                "deviation of the elevation's Gaussian "
+                                                "smoothing [m] (GPX default 100, CSV 0)."),
+    step_m: Optional[float] = typer.Option(None, "--step-m", help="Resampling step [m] (GPX "
+                                           "default 10; CSV: the file's rows)."),
+):
+    """Describe a route as a run would use it: length, climb and descent, grade histogram,
+    the steepest grade sustained over 500 m, and a profile figure with --out."""
+    from hatsim.io.export import dumps, write_atomically
+    from hatsim.road import route_summary
+
+    try:
+        if file.suffix.lower() == ".toml":
+            if smoothing_m is not None or step_m is not None:
+                raise HatsimInputError("--smoothing-m and --step-m are for route files; a "
+                                       "scenario sets them in [route]", source=str(file))
+            from hatsim.io.scenario import load_scenario_route
+
+            rf = load_scenario_route(file)
+        else:
+            from hatsim.io.routes import read_route_file
+
+            opts = {k: v for k, v in (("smoothing_m", smoothing_m), ("step_m", step_m))
+                    if v is not None}
+            rf = read_route_file(file, **opts)
+        summary = route_summary(rf.route)
+        summary.update(kind=rf.kind, file=str(rf.path), smoothing_m=rf.smoothing_m,
+                       step_m=rf.step_m, points=int(rf.points_distance_m.size))
+        if out is not None:
+            from hatsim.report.figures import route_figure
+
+            write_atomically(out, {
+                "route.json": lambda p: p.write_text(dumps(summary) + "\n"),
+                "route.png": lambda p: route_figure(rf, summary, p)})
+    except HatsimInputError as exc:
+        _fail(exc)
+    if json_out:
+        typer.echo(dumps(summary))
+        return
+    typer.echo(route_text(summary))
+    if out is not None:
+        typer.echo(f"wrote {out / 'route.png'} and {out / 'route.json'}")
+
+
+def route_text(summary: dict) -> str:
+    """The route command's table."""
+    s = summary
+    how = (f"Gaussian smoothing {s['smoothing_m']:g} m" if s["smoothing_m"] else "no smoothing")
+    how += f", step {s['step_m']:g} m" if s["step_m"] else ", the file's points"
+    up, down = s["max_grade_500m"], s["min_grade_500m"]
+    sustained = ("shorter than 500 m" if math.isnan(up)
+                 else f"{100 * up:+.1f} % up, {100 * down:+.1f} % down")
+    lines = [f"{s['name']} ({s['kind']}): {s['length_m'] / 1000:.2f} km, {s['samples']} samples "
+             f"from {s['points']} points ({how})",
+             f"climb {s['climb_m']:.0f} m, descent {s['descent_m']:.0f} m, elevation "
+             f"{s['elevation_min_m']:.0f} to {s['elevation_max_m']:.0f} m",
+             f"steepest over 500 m: {sustained}; between samples {100 * s['max_grade']:+.1f} %, "
+             f"{100 * s['min_grade']:+.1f} %",
+             "grade [%]        share of the length"]
+    for b in s["grade_histogram"]:
+        lo, hi = b["from_pct"], b["to_pct"]
+        label = (f"below {hi:g}" if math.isinf(lo) else f"above {lo:g}" if math.isinf(hi)
+                 else f"{lo:g} to {hi:g}")
+        lines.append(f"  {label:<14} {100 * b['share']:5.1f} %  {'#' * round(40 * b['share'])}")
+    return "\n".join(lines)
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point. A usage error (an unknown option, a value of the wrong type)
     is one line on stderr and exit status 2, like every other bad input."""

@@ -7,9 +7,13 @@ Example::
     trailer = { mass_kg = 30000, payload_kg = 22500 }
 
     [route]
-    kind = "paper"                   # "paper" | "vdri" (more kinds will come: csv, gpx)
+    kind = "paper"                   # "paper" | "csv" | "gpx" | "vdri"
     grade_limit = 0.03               # paper: ramp_length_m, flat_lengths_m, step_m too
-    # kind = "vdri"; path = "cycles/Regional_Delivery.vdri"   (relative to this file)
+    # path = "pass.gpx"              a route file (relative to this file); its suffix gives
+    #                                the kind: .gpx, .csv, .vdri (docs/routes.md)
+    # smoothing_m = 100; step_m = 10 gpx (the defaults) and csv (default: as given)
+    # units = { distance = "km" }    csv: units of columns whose header names none
+    # ignore_columns = ["time"]      csv: columns not to read
 
     [driver]
     cruise_speed_kmh = 80            # or cruise_speed_mps; other Driver fields as they are
@@ -40,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from hatsim.errors import HatsimInputError, is_number
+from hatsim.io.routes import ROUTE_OPTIONS
 from hatsim.params import Driver, EnergyOptions, SimOptions
 from hatsim.road import Route, paper_profile
 from hatsim.strategies import Strategy, strategy_by_name
@@ -62,7 +67,7 @@ class Scenario:
 
 def _route(spec: dict, base: Path, src: str) -> Route:
     spec = dict(spec)
-    kind = spec.pop("kind", "paper")
+    kind = spec.pop("kind", None if "path" in spec else "paper")
     if kind == "paper":
         allowed = {"ramp_length_m", "flat_lengths_m", "grade_limit", "step_m",
                    "speed_limit_kmh"}
@@ -85,29 +90,57 @@ def _route(spec: dict, base: Path, src: str) -> Route:
             raise HatsimInputError(f"route.{exc}", source=src) from None
         except TypeError as exc:
             raise HatsimInputError(f"route: {exc}", source=src) from None
-    if kind == "vdri":
-        if "path" not in spec:
-            raise HatsimInputError("route.path is required for kind 'vdri'", source=src)
-        if not isinstance(spec["path"], str):
-            raise HatsimInputError(f"route.path = {spec['path']!r} must be a file name (a "
-                                   "string)", source=src)
-        path = (base / spec.pop("path")).resolve()
-        if path.is_dir():
-            raise HatsimInputError(f"route.path = {str(path)!r} is a folder, not a cycle file",
-                                   source=src)
-        if spec:
-            raise HatsimInputError(f"route.{sorted(spec)[0]}: unknown field for kind 'vdri'",
-                                   source=src)
-        from hatsim.io.vecto import read_vdri
-
-        return read_vdri(path)
-    raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', 'vdri'", source=src)
+    if kind is None or kind in ROUTE_OPTIONS:
+        return _route_file(kind, spec, base, src).route
+    raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', "
+                           f"{', '.join(repr(k) for k in ROUTE_OPTIONS)} (or give route.path "
+                           "alone: the kind follows from its suffix)", source=src)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file."""
-    path = Path(path)
-    src = str(path)
+def _route_file(kind: str | None, spec: dict, base: Path, src: str):
+    """A route read from the file ``route.path`` (relative to the scenario's folder), with
+    the kind's options (``hatsim.io.routes.ROUTE_OPTIONS``)."""
+    from hatsim.io.routes import check_path, read_route_file, route_kind
+
+    what = f"kind {kind!r}" if kind else "a route file"
+    if "path" not in spec:
+        raise HatsimInputError(f"route.path is required for {what}", source=src)
+    raw = spec.pop("path")
+    if not isinstance(raw, str):
+        raise HatsimInputError(f"route.path = {raw!r} must be a file name (a string)",
+                               source=src)
+    if "\0" in raw:
+        raise HatsimInputError(f"route.path = {raw!r} holds a NUL byte (\\0): not a file name",
+                               source=src)
+    path = base / raw
+    try:
+        kind = route_kind(path, kind)
+    except HatsimInputError as exc:
+        raise HatsimInputError(f"route.path = {raw!r}: {_bare(exc)}", source=src) from None
+    bad = sorted(set(spec) - ROUTE_OPTIONS[kind])
+    if bad:
+        allowed = ", ".join(sorted(ROUTE_OPTIONS[kind] | {"kind", "path"}))
+        raise HatsimInputError(f"route.{bad[0]}: unknown field for a {kind} route (allowed: "
+                               f"{allowed})", source=src)
+    try:
+        path = check_path(path.resolve())
+    except HatsimInputError as exc:
+        raise HatsimInputError(f"route.path = {raw!r}: {_bare(exc)} ({path})",
+                               source=src) from None
+    try:
+        return read_route_file(path, kind=kind, **spec)
+    except HatsimInputError as exc:
+        if exc.field in ROUTE_OPTIONS[kind]:       # a bad option: the scenario's field
+            raise HatsimInputError(f"route.{_bare(exc)}", source=src) from None
+        raise
+
+
+def _bare(exc: HatsimInputError) -> str:
+    """An error's message without its source."""
+    return str(exc).removeprefix(f"{exc.source}: ") if exc.source else str(exc)
+
+
+def _read_toml(path: Path, src: str) -> dict:
     if not path.is_file():
         raise HatsimInputError("scenario file not found", source=src)
     try:
@@ -118,6 +151,40 @@ def load_scenario(path: str | Path) -> Scenario:
         raise HatsimInputError("not a UTF-8 text file", source=src) from None
     except OSError as exc:
         raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=src) from None
+    if not data:
+        raise HatsimInputError("nothing is set: the file is empty or holds only comments and "
+                               "blank lines; give at least one section, e.g. [route] and "
+                               "[driver] (examples/ has scenarios to start from)", source=src)
+    return data
+
+
+def load_scenario_route(path: str | Path):
+    """The route of a scenario file alone, as a :class:`hatsim.io.routes.RouteFile` (for
+    ``hatsim route SCENARIO.toml``): a route file with the scenario's options, or the paper's
+    road."""
+    from hatsim.io.routes import RouteFile
+
+    path = Path(path)
+    src = str(path)
+    spec = _read_toml(path, src).get("route", {"kind": "paper"})
+    if not isinstance(spec, dict):
+        raise HatsimInputError(f"route = {spec!r} must be a table ([route])", source=src)
+    spec = dict(spec)
+    kind = spec.pop("kind", None if "path" in spec else "paper")
+    if kind is None or kind in ROUTE_OPTIONS:
+        return _route_file(kind, spec, path.parent, src)
+    r = _route({"kind": kind, **spec}, path.parent, src)
+    return RouteFile(r, kind, path, r.distance_m, r.elevation_m, 0.0, None)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    A file that sets nothing (empty, blank or only comments) is refused rather than run with
+    every default: it is more likely the wrong file than a wish for the defaults."""
+    path = Path(path)
+    src = str(path)
+    data = _read_toml(path, src)
     bad = set(data) - TOP_KEYS
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "

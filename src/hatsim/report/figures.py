@@ -165,3 +165,41 @@ def strategies_figure(results, path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def route_figure(rf, summary: dict, path: Path, title: str = "") -> Path:
+    """A route's profile: the file's points and the smoothed elevation a run uses, and its
+    grade, against distance.
+
+    Parameters
+    ----------
+    rf : hatsim.io.routes.RouteFile
+    summary : dict
+        :func:`hatsim.road.route_summary` of ``rf.route``.
+    path : Path
+        PNG to write.
+    """
+    plt = _plt()
+    r = rf.route
+    km = r.distance_m / 1000.0
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6), constrained_layout=True)
+    if rf.smoothing_m or rf.step_m:
+        ax1.plot(rf.points_distance_m / 1000.0, rf.points_elevation_m, ".", ms=2,
+                 color="tab:gray", alpha=0.6, label="file's points")
+    how = (f"smoothed (Gaussian, {rf.smoothing_m:g} m), every {rf.step_m:g} m"
+           if rf.smoothing_m and rf.step_m else "as used by a run")
+    ax1.plot(km, r.elevation_m, color="tab:brown", label=how)
+    ax1.set_ylabel("elevation [m]")
+    ax1.legend(loc="best")
+    ax1.set_title(title or f"{r.name}: {summary['length_m'] / 1000:.2f} km, climb "
+                  f"{summary['climb_m']:.0f} m, descent {summary['descent_m']:.0f} m")
+    ax2.step(km, 100 * r.grade, where="post", lw=0.8, color="tab:blue")
+    ax2.axhline(0, color="k", lw=0.5)
+    ax2.set_ylabel("grade [%]")
+    ax2.set_xlabel("distance [km]")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
