@@ -144,7 +144,7 @@ def write_csv(path: Path, step_m: float = 50.0) -> None:
     path.write_text("\n".join(rows) + "\n", encoding="utf-8")
 
 
-def check(smoothings=(0, 10, 20, 40, 60, 100, 150, 200, 300, 500)) -> list[dict]:
+def check(smoothings=(0, 10, 20, 50, 100, 200, 300, 500)) -> list[dict]:
     """The grade the GPX gives against the true road's, for several smoothing lengths."""
     from hatsim.errors import HatsimInputError
     from hatsim.io.routes.gpx import read_gpx_route
