@@ -719,3 +719,22 @@ def test_curb_mass_against_gvw(paths, truck_copy):
     assert j.loading_kg == 2500.0
     assert len(j.notes) == 1 and "reference loading 12900 kg is above the full" in j.notes[0]
     assert vecto.load_vecto_job(paths["job"], paths["decl"], "RD", "reference").notes == ()
+
+
+def test_ignored_file_fields_pointing_at_no_file_are_noted(paths, truck_copy):
+    job = truck_copy / f"{JOB}.vecto"
+    kw = dict(declaration_dir=paths["decl"], loading="reference", cycle_path=paths["cycle"])
+    assert vecto.load_vecto_job(job, **kw).notes == ()       # the reference job: all exist
+
+    def edit(doc):
+        doc["Body"]["VACC"] = "gone.vacc"
+        doc["Body"]["Aux"][0]["Path"] = "fan.vaux"
+    _edit_json(job, edit)
+    _edit_json(truck_copy / f"{JOB}.vveh", lambda d: d["Body"].update(CdCorrFile="cd.vcdv"))
+    (truck_copy / "Retarder.vrlm").unlink()                 # Retarder.Type None: ignored
+    notes = vecto.load_vecto_job(job, **kw).notes
+    assert len(notes) == 4
+    assert any(n.startswith(f"{JOB}.vecto: VACC = ") and "gone.vacc" in n and
+               "points at a file that does not exist" in n for n in notes)
+    assert any("Aux[0].Path" in n for n in notes) and any("CdCorrFile" in n for n in notes)
+    assert any(f"{JOB}.vveh: Retarder.File" in n for n in notes)

@@ -204,6 +204,16 @@ def _num(body: dict, key: str, path: Path, lo: float, hi: float, default=_MISSIN
     return v
 
 
+def _ignored_refs(base: Path, fields) -> tuple[tuple[str, Path], ...]:
+    """The (field, resolved path) of file references that are strings and not <NOFILE>."""
+    out = []
+    for name, value in fields:
+        p = _ref(base, value) if isinstance(value, str) else None
+        if p is not None:
+            out.append((name, p))
+    return tuple(out)
+
+
 def _ref(base: Path, value: str | None) -> Path | None:
     """Resolve a file reference relative to the referencing file's folder; None for NOFILE."""
     if value is None or not str(value).strip() or str(value).strip().upper() == NOFILE:
@@ -486,6 +496,9 @@ class JobFile:
     lac_enabled: bool
     overspeed_mode: str
     """``OverSpeedEcoRoll.Mode``."""
+    ignored_files: tuple[tuple[str, Path], ...] = ()
+    """(field, path) of the file references declaration mode does not read (their files
+    are never opened; ``load_vecto_job`` notes those that do not exist)."""
 
 
 def _merge(base: Any, update: Any, where: str, path: Path) -> Any:
@@ -630,6 +643,8 @@ def read_job(path: str | Path) -> JobFile:
         start_stop_enabled=_get(b, "StartStop.Enabled", path, bool, default=False),
         lac_enabled=_get(b, "LAC.Enabled", path, bool, default=True),
         overspeed_mode=str(_get(b, "OverSpeedEcoRoll.Mode", path, default="OverSpeed")),
+        ignored_files=_ignored_refs(path, [("VACC", b.get("VACC"))] + [
+            (f"Aux[{k}].Path", a.get("Path")) for k, a in enumerate(b.get("Aux") or [])]),
     )
 
 
@@ -669,6 +684,9 @@ class VehicleFile:
     axle_configuration: str
     """``AxleConfig.Type`` (``4x2``, ...)."""
     axles: tuple[VehicleAxle, ...]
+    ignored_files: tuple[tuple[str, Path], ...] = ()
+    """(field, path) of the file references declaration mode does not read (their files
+    are never opened; ``load_vecto_job`` notes those that do not exist)."""
 
 
 def read_vveh(path: str | Path) -> VehicleFile:
@@ -716,7 +734,10 @@ def read_vveh(path: str | Path) -> VehicleFile:
         retarder_ratio=_num(b, "Retarder.Ratio", path, 0.0, 10.0, default=1.0, lo_open=True),
         retarder_file=_ref(path, _get(b, "Retarder.File", path, default=None)),
         axle_configuration=str(_get(b, "AxleConfig.Type", path, str)),
-        axles=tuple(axles))
+        axles=tuple(axles),
+        ignored_files=_ignored_refs(path, [("CdCorrFile", b.get("CdCorrFile"))] + (
+            [("Retarder.File", (b.get("Retarder") or {}).get("File"))]
+            if norm_key(ret_type) in ("none", "") else [])))
 
 
 @dataclass(frozen=True)
@@ -802,6 +823,9 @@ class GearboxFile:
     """``TqReserve`` as a fraction [-] (the file gives %)."""
     shift_time_s: float
     torque_converter: bool
+    ignored_files: tuple[tuple[str, Path], ...] = ()
+    """(field, path) of the file references declaration mode does not read (their files
+    are never opened; ``load_vecto_job`` notes those that do not exist)."""
 
 
 def read_vgbx(path: str | Path) -> GearboxFile:
@@ -847,7 +871,9 @@ def read_vgbx(path: str | Path) -> GearboxFile:
         traction_interruption_s=_num(b, "TracInt", path, 0.0, 10.0, default=1.0, unit="s"),
         torque_reserve=_num(b, "TqReserve", path, 0.0, 100.0, default=20.0, unit="%") / 100.0,
         shift_time_s=_num(b, "ShiftTime", path, 0.0, 60.0, default=2.0, unit="s"),
-        torque_converter=_get(b, "TorqueConverter.Enabled", path, bool, default=False))
+        torque_converter=_get(b, "TorqueConverter.Enabled", path, bool, default=False),
+        ignored_files=_ignored_refs(path, [("TorqueConverter.File",
+                                            (b.get("TorqueConverter") or {}).get("File"))]))
 
 
 # --------------------------------------------------------------------------------------------

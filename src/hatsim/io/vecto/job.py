@@ -25,8 +25,9 @@ from hatsim.io.vecto.cycle import VectoCycle, read_cycle
 from hatsim.io.vecto.declaration import (AIR_DENSITY_KG_M3, CO2_PER_KG_FUEL,
                                          FUEL_DENSITY_KG_PER_L, GRAVITY_MPS2, LOADINGS,
                                          mission_from_cycle_name)
-from hatsim.io.vecto.files import (AccelerationLimits, JobFile, RetarderLossMap, read_job,
-                                   read_job_files, read_referenced, read_vacc, read_vveh)
+from hatsim.io.vecto.files import (AccelerationLimits, JobFile, JobFiles, RetarderLossMap,
+                                   read_job, read_job_files, read_referenced, read_vacc,
+                                   read_vveh)
 from hatsim.io.vecto.results import VsumKey
 from hatsim.physics.gearshift import EngineCharacteristics
 from hatsim.physics.loads import KMH_PER_MPS
@@ -406,7 +407,7 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
                          mass_kg=veh.curb_mass_kg + mis.mass_extra_kg, loading_kg=lk,
                          loading=loading_name),
         job_path=job_path, saved_in_declaration_mode=job.declaration_mode,
-        notes=_job_notes(job) + load_notes,
+        notes=_job_notes(job) + load_notes + _missing_ignored_files(inputs),
         files={"vehicle": veh.path, "engine": eng.path, "gearbox": gbx.path,
                "full_load": fld.path, "fuel_map": fmap.path, "axle_loss_map": axle_map.path,
                "vacc": vacc.path, **({"cycle": cycle.path} if cycle is not None else {})},
@@ -420,6 +421,16 @@ def _job_notes(job: JobFile) -> tuple[str, ...]:
             "runs it in declaration mode: masses, loadings, auxiliaries, the .vacc and the "
             "driver settings come from the declaration tables and VECTO's declaration rules, "
             "not from the job's Loading, VACC, LAC, OverSpeedEcoRoll or auxiliary files",)
+
+
+def _missing_ignored_files(inputs: JobFiles) -> tuple[str, ...]:
+    """A note for each file reference declaration mode ignores that points at no file: the
+    run does not need it, but a wrong path often means the job is not the one meant."""
+    return tuple(
+        f"{owner.path.name}: {field} = {str(p)!r} points at a file that does not exist; "
+        "declaration mode does not use this field, so the run goes on without it"
+        for owner in (inputs.job, inputs.vehicle, inputs.gearbox)
+        for field, p in owner.ignored_files if not p.is_file())
 
 
 def _split_camel(name: str) -> list[str]:
