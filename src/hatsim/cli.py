@@ -272,7 +272,13 @@ def route(
 
             opts = {k: v for k, v in (("smoothing_m", smoothing_m), ("step_m", step_m))
                     if v is not None}
-            rf = read_route_file(file, **opts)
+            try:
+                rf = read_route_file(file, **opts)
+            except HatsimInputError as exc:
+                if exc.field in opts:                 # name the option the user typed
+                    option = "--" + exc.field.replace("_", "-")
+                    raise HatsimInputError(f"{option}: {exc}") from None
+                raise
         summary = route_summary(rf.route)
         summary.update(kind=rf.kind, file=str(rf.path), smoothing_m=rf.smoothing_m,
                        step_m=rf.step_m, points=int(rf.points_distance_m.size))

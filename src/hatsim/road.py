@@ -41,6 +41,27 @@ def grade_from_elevation(distance_m, elevation_m) -> np.ndarray:
     return np.concatenate([g, g[-1:]])
 
 
+def elevation_from_grade(distance_m, grade, z0_m: float = 0.0) -> np.ndarray:
+    """Elevation integrated from grades held from each sample, as VECTO builds it:
+    z_i = z_{i-1} + (s_i - s_{i-1}) grade_{i-1}, z_0 = ``z0_m`` [m] (the last sample's grade
+    only continues the road beyond its end).
+
+    Parameters
+    ----------
+    distance_m : 1-D array
+        Increasing distances [m].
+    grade : 1-D array
+        Grade from each sample to the next [-].
+    z0_m : float
+        Elevation of the first sample [m].
+    """
+    s = np.asarray(distance_m, float)
+    g = np.asarray(grade, float)
+    if not s.size:
+        return s
+    return z0_m + np.concatenate([[0.0], np.cumsum(np.diff(s) * g[:-1])])
+
+
 @dataclass(frozen=True)
 class Route:
     """A road sampled at increasing distances; its elevation is the single source of the road.
@@ -177,9 +198,8 @@ class Route:
     @classmethod
     def from_grade(cls, distance_m, grade, *, speed_limit_mps=None, stop_s=None,
                    name: str = "route", z0_m: float = 0.0) -> "Route":
-        """A route from grades, integrating the elevation as VECTO does:
-        z_i = z_{i-1} + (s_i - s_{i-1}) grade_{i-1} (the grade holds from the left sample;
-        the last sample's grade only continues the road beyond its end)."""
+        """A route from grades, integrating the elevation as VECTO does
+        (:func:`elevation_from_grade`)."""
         src = f"route {name!r}"
         try:
             s = np.asarray(distance_m, float)
@@ -196,8 +216,8 @@ class Route:
             raise HatsimInputError(f"grade = {float(g[bad[0]])!r} at {s[bad[0]]:g} m is outside "
                                    f"the allowed range [-{MAX_GRADE:g}, {MAX_GRADE:g}]",
                                    source=src, field="grade")
-        z = z0_m + np.concatenate([[0.0], np.cumsum(np.diff(s) * g[:-1])]) if s.size else s
-        return cls(s, z, speed_limit_mps=speed_limit_mps, stop_s=stop_s, name=name)
+        return cls(s, elevation_from_grade(s, g, z0_m), speed_limit_mps=speed_limit_mps,
+                   stop_s=stop_s, name=name)
 
 
 def paper_profile(*, ramp_length_m: float = math.pi * 1000.0,

@@ -380,3 +380,6 @@ def test_route_command_json_and_figure(tmp_path, capsys):
     assert code == 0 and json.loads(out)["samples"] == 41
     code, out, _ = _run(["route", str(p)], capsys)
     assert code == 0 and "steepest over 500 m: +5.0 % up" in out
+    code, _, err = _run(["route", str(p), "--smoothing-m", "-3"], capsys)
+    assert code == 2 and err.startswith("hatsim: error: --smoothing-m: ") and str(p) in err
+    assert "smoothing_m = -3.0 is outside the allowed range [0, 5000] m" in err

@@ -26,7 +26,7 @@ unit; there is no silent default.
 
 A route needs distance or latitude and longitude (the distance is then the geodesic between
 the rows, :func:`~hatsim.io.routes.common.geodesic_distance_m`), and elevation or grade (the
-elevation is then integrated as VECTO does, :meth:`hatsim.road.Route.from_grade`'s rule).
+elevation is then integrated as VECTO does, :func:`hatsim.road.elevation_from_grade`).
 Where both are given, the distance and the elevation are used and the other columns are not
 read. Speed limit and stops are optional. A column hatsim does not know is refused (a
 misspelt ``speed_limt_kmh`` would be ignored otherwise) unless the scenario lists it in
@@ -43,7 +43,7 @@ import numpy as np
 
 from hatsim.errors import HatsimInputError
 from hatsim.io.routes.common import check_elevation, geodesic_distance_m, route_from_points
-from hatsim.road import MAX_GRADE, Route
+from hatsim.road import MAX_GRADE, Route, elevation_from_grade
 
 __all__ = ["CSV_QUANTITIES", "CSV_UNITS", "CsvRoute", "read_csv_route"]
 
@@ -254,7 +254,7 @@ def read_csv_route(path: str | Path, *, units: dict | None = None,
             lim = MAX_GRADE / CSV_UNITS["grade"][unit]
             refuse("grade", bad, f"{unit} is outside the allowed range [-{lim:g}, {lim:g}] "
                    f"{unit}")
-        z = np.concatenate([[0.0], np.cumsum(np.diff(s) * g[:-1])])
+        z = elevation_from_grade(s, g)
     vl = None
     if "speed_limit" in v:
         vl = v["speed_limit"]
