@@ -42,6 +42,8 @@ def test_the_gpx_example_runs_over_the_pass(tmp_path, capsys):
 
 
 def test_the_committed_mountain_pass_is_what_the_script_writes(tmp_path):
+    # the script is seeded; a numpy whose random Generator draws another stream would fail
+    # this: then regenerate the files and docs/routes.md's table (make_mountain_pass --check)
     subprocess.run([sys.executable, str(ROOT / "scripts" / "make_mountain_pass.py"), "--dir",
                     str(tmp_path)], check=True, capture_output=True)
     for name in ("mountain_pass.gpx", "mountain_pass.csv"):
