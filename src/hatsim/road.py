@@ -515,7 +515,7 @@ def route_summary(route: Route, *, window_m: float = SUSTAINED_M) -> dict:
         "name": route.name,
         "length_m": length,
         "climb_m": float(dz[dz > 0].sum()),
-        "descent_m": float(-dz[dz < 0].sum()),
+        "descent_m": float(np.abs(dz[dz < 0]).sum()),
         f"max_grade_{key}": up,
         f"min_grade_{key}": down,
         "max_grade": float(g.max()),

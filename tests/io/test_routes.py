@@ -98,6 +98,8 @@ def test_route_summary_climb_descent_histogram():
     hist = {(b["from_pct"], b["to_pct"]): b["length_m"] for b in k["grade_histogram"]}
     assert hist[(4.0, 6.0)] == 1000 and hist[(-0.5, 0.5)] == 1000 and hist[(-4.0, -2.0)] == 1000
     assert sum(b["share"] for b in k["grade_histogram"]) == pytest.approx(1.0)
+    flat_up = route_summary(Route([0.0, 10.0], [0.0, 1.0]))
+    assert str(flat_up["descent_m"]) == "0.0"                 # not -0.0 in the table
 
 
 def test_resample_profile_keeps_stops_and_checks_its_options():
