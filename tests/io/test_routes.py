@@ -385,3 +385,22 @@ def test_route_command_json_and_figure(tmp_path, capsys):
     code, _, err = _run(["route", str(p), "--smoothing-m", "-3"], capsys)
     assert code == 2 and err.startswith("hatsim: error: --smoothing-m: ") and str(p) in err
     assert "smoothing_m = -3.0 is outside the allowed range [0, 5000] m" in err
+
+
+@pytest.mark.parametrize("text, message", [
+    ("<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,50,1,0,7\n20,50,0,0\n",
+     r"r.vdri: line 3: 5 values for the header's 4 columns"),     # the component CSV rule
+    (b"<s>,<v>\x00", "r.vdri: not a text file"),
+    ("0,0,0,2\n10,50,1,0\n", r"r.vdri: line 1: the header line '0,0,0,2' is all numbers"),
+])
+def test_vdri_routes_follow_the_vecto_csv_rules(tmp_path, text, message):
+    with pytest.raises(HatsimInputError, match=message):
+        read_route(write(tmp_path, "r.vdri", text))
+
+
+def test_a_valid_vdri_reads_as_before(tmp_path):
+    from hatsim.io.vecto import read_vdri
+
+    p = write(tmp_path, "r.vdri", "<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,50,1,0\n20,50,0,0\n")
+    a, b = read_route(p), read_vdri(p)
+    assert np.array_equal(a.elevation_m, b.elevation_m) and a.elevation_m[2] == pytest.approx(0.1)
