@@ -57,9 +57,16 @@ class Comparison:
 
 
 def _row(res, energy: EnergyOptions) -> dict:
-    k = res.kpis
+    return comparison_row(res.kpis, res.truck, energy)
+
+
+def comparison_row(k: dict, truck: Truck, energy: EnergyOptions) -> dict:
+    """One run's figures as :func:`compare` tabulates them, from its KPIs ``k`` and the
+    ``truck`` that ran: the fuel after the SOC correction (charge-sustaining) or as burnt
+    (plug-in), without ``saving_pct`` and ``trip_time_vs_conventional_s``, which need the
+    baseline."""
     plug_in = energy.mode == "plug_in"
-    has_batt = res.truck.battery is not None
+    has_batt = truck.battery is not None
     corrected = (not plug_in) and ("fuel_corrected_g" in k)
     pick = (lambda name: k[f"fuel_corrected_{name[5:]}"]) if corrected else (lambda n: k[n])
     co2 = (lambda name: k[f"{name}_corrected"]) if corrected else (lambda n: k[n])

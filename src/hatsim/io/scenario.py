@@ -104,20 +104,36 @@ def _route(spec: dict, base: Path, src: str) -> Route:
     raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', 'vdri'", source=src)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file."""
+def read_toml(path: str | Path, what: str = "scenario") -> dict:
+    """The contents of a TOML file; a missing, unreadable or malformed file raises a
+    :class:`HatsimInputError` naming it."""
     path = Path(path)
     src = str(path)
     if not path.is_file():
-        raise HatsimInputError("scenario file not found", source=src)
+        raise HatsimInputError(f"{what} file not found", source=src)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise HatsimInputError(f"not valid TOML: {exc}", source=src) from None
     except UnicodeDecodeError:
         raise HatsimInputError("not a UTF-8 text file", source=src) from None
     except OSError as exc:
         raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=src) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    return scenario_from_data(read_toml(path), path.parent, str(path), name=path.stem)
+
+
+def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenario",
+                       cache: dict | None = None) -> Scenario:
+    """Validate a scenario given as the contents of its file (``data``); files it names are
+    relative to ``base``, errors name ``src``. ``cache`` (a dict kept by the caller) keeps
+    the presets and routes already built, for callers that build many scenarios that share
+    them (a sweep)."""
+    path = Path(base) / f"{name}.toml"
     bad = set(data) - TOP_KEYS
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "
@@ -129,14 +145,25 @@ def load_scenario(path: str | Path) -> Scenario:
     if "name" in data and not isinstance(data["name"], str):
         raise HatsimInputError(f"name = {data['name']!r} must be a string", source=src)
     tspec: dict[str, Any] = dict(data.get("truck", {}))
-    name = tspec.pop("preset", "generic_40t")
+    preset_name = tspec.pop("preset", "generic_40t")
     try:
-        truck = preset(name)
-    except HatsimInputError as exc:
+        key = ("preset", preset_name)
+        truck = cache[key] if cache is not None and key in cache else preset(preset_name)
+        if cache is not None:
+            cache[key] = truck
+    except (HatsimInputError, TypeError) as exc:
         raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
         truck = with_overrides(truck, tspec, source=src, prefix="truck")
-    route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
+    rspec = data.get("route", {"kind": "paper"})
+    key = ("route", repr(sorted(rspec.items())) if isinstance(rspec, dict) else repr(rspec),
+           str(base))
+    if cache is not None and key in cache:
+        route = cache[key]
+    else:
+        route = _route(rspec, path.parent, src)
+        if cache is not None:
+            cache[key] = route
     dspec = dict(data.get("driver", {}))
     if "cruise_speed_kmh" in dspec and "cruise_speed_mps" in dspec:
         raise HatsimInputError("driver: give cruise_speed_kmh or cruise_speed_mps, not both",
@@ -172,7 +199,7 @@ def load_scenario(path: str | Path) -> Scenario:
     except HatsimInputError as exc:
         where = "strategy.name" if exc.field == "strategy" else f"strategy.{exc.field}"
         raise HatsimInputError(f"{where}: {exc}", source=src) from None
-    return Scenario(name=data.get("name", path.stem), truck=truck, route=route, driver=driver,
+    return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src, energy=energy)
 
 

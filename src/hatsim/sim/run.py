@@ -129,6 +129,31 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         ``time_speed_not_held_s`` say so. If the trip cannot be finished (for example a grade
         the truck cannot climb), the KPI ``completed`` is False.
     """
+    df, kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
+                                                      fuel, energy)
+    return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
+                  strategy=strategy.name)
+
+
+def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
+                  driver: Driver | dict | None = None, options: SimOptions | dict | None = None,
+                  *, fuel: FuelSpec = DIESEL,
+                  energy: EnergyOptions | dict | None = None) -> tuple[dict, Truck]:
+    """The KPIs of :func:`simulate` without its time series: the same run, whose records
+    are dropped once the KPIs are taken (for sweeps of many runs).
+
+    Returns
+    -------
+    kpis : dict
+        As ``simulate(...).kpis``.
+    truck : Truck
+        The truck that ran (the strategy's vehicle: the conventional one strips the e-axle).
+    """
+    _, kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy)
+    return kpis, truck
+
+
+def _run(truck, route, strategy, driver, options, fuel, energy):
     if not isinstance(truck, Truck):
         raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
                                f", not {type(truck).__name__}", field="truck")
@@ -149,5 +174,4 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
                      soc_start=soc_start)
     kpis["strategy"] = strategy.name
     kpis.update(strategy.report())
-    return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
-                  strategy=strategy.name)
+    return df, kpis, truck, strategy, driver, options
