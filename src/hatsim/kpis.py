@@ -63,6 +63,39 @@ ENERGY_BALANCE_SOURCES = ("engine_power_w", "battery_chemical_power_w")
 """The energy that enters: the engine's (from the fuel) and the battery's store's."""
 
 
+class _Column(np.ndarray):
+    """One column of :class:`RecordColumns`: an array that also answers ``to_numpy()`` and
+    ``iloc``, the two Series idioms the KPIs use."""
+
+    def to_numpy(self) -> np.ndarray:
+        return self.view(np.ndarray)
+
+    @property
+    def iloc(self) -> np.ndarray:
+        return self.view(np.ndarray)
+
+
+class RecordColumns:
+    """The loop's records (``OUTPUT_DTYPE``) read as the KPIs read a time series DataFrame
+    (``df["col"]`` with ``to_numpy()``, ``max()``, ``min()``, ``iloc[-1]`` and arithmetic;
+    ``len(df)``), without building one: each column read is copied out once, contiguous
+    as a DataFrame's, so the KPIs come out the same to the last bit."""
+
+    def __init__(self, records: np.ndarray):
+        self._records = records
+        self._columns: dict[str, _Column] = {}
+
+    def __len__(self) -> int:
+        return len(self._records)
+
+    def __getitem__(self, name: str) -> _Column:
+        col = self._columns.get(name)
+        if col is None:
+            col = np.ascontiguousarray(self._records[name]).view(_Column)
+            self._columns[name] = col
+        return col
+
+
 def energy_j(df, column: str, sign: str | None = None) -> float:
     """Work of a power column over the trip, sum(P dt) [J]; ``sign`` 'pos' or 'neg' keeps only
     the positive or negative part."""

@@ -13,7 +13,7 @@ import pandas as pd
 from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
-from hatsim.kpis import DIESEL, FuelSpec, trip_kpis
+from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, trip_kpis
 from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.sim import layout
@@ -130,7 +130,7 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         the truck cannot climb), the KPI ``completed`` is False.
     """
     df, kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
-                                                      fuel, energy)
+                                                      fuel, energy, pd.DataFrame)
     return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
                   strategy=strategy.name)
 
@@ -139,8 +139,9 @@ def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
                   driver: Driver | dict | None = None, options: SimOptions | dict | None = None,
                   *, fuel: FuelSpec = DIESEL,
                   energy: EnergyOptions | dict | None = None) -> tuple[dict, Truck]:
-    """The KPIs of :func:`simulate` without its time series: the same run, whose records
-    are dropped once the KPIs are taken (for sweeps of many runs).
+    """The KPIs of :func:`simulate` without its time series: the same run, its KPIs read
+    from the loop's records (:class:`hatsim.kpis.RecordColumns`) without building a
+    DataFrame, the records dropped then (for sweeps of many runs).
 
     Returns
     -------
@@ -149,11 +150,14 @@ def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
     truck : Truck
         The truck that ran (the strategy's vehicle: the conventional one strips the e-axle).
     """
-    _, kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy)
+    _, kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy,
+                                   RecordColumns)
     return kpis, truck
 
 
-def _run(truck, route, strategy, driver, options, fuel, energy):
+def _run(truck, route, strategy, driver, options, fuel, energy, frame):
+    """The run behind :func:`simulate` and :func:`simulate_kpis`; ``frame`` turns the
+    records into what the KPIs read (a DataFrame, or :class:`hatsim.kpis.RecordColumns`)."""
     if not isinstance(truck, Truck):
         raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
                                f", not {type(truck).__name__}", field="truck")
@@ -168,7 +172,7 @@ def _run(truck, route, strategy, driver, options, fuel, energy):
     strategy = _strategy(strategy)
     truck = strategy.vehicle(truck)
     records = run_records(truck, route, strategy, driver, options, energy)
-    df = pd.DataFrame(records)
+    df = frame(records)
     soc_start, soc_target = soc_plan(truck, energy)
     kpis = trip_kpis(df, truck, route, fuel, drive_mode=MODE_DRIVE, energy=energy,
                      soc_start=soc_start)
