@@ -7,6 +7,7 @@ The public API:
 - ``Route``, ``paper_profile`` (:mod:`hatsim.road`);
 - ``simulate(truck, route, strategy, driver, options)`` -> ``Result`` (:mod:`hatsim.sim`);
 - ``load_scenario(path)`` (:mod:`hatsim.io.scenario`);
+- ``sweep(sweep_file, out)`` -> DataFrame, a row per point (:mod:`hatsim.sweeps`);
 - strategies: ``hatsim.strategies`` (``Strategy``, ``register``, ``decision``).
 
 The simulation and the scenario reader are imported on first use, so ``import hatsim``
@@ -27,7 +28,8 @@ __version__ = "0.1.0"
 
 _LAZY = {"simulate": ("hatsim.sim", "simulate"), "Result": ("hatsim.sim", "Result"),
          "Driver": ("hatsim.params", "Driver"), "SimOptions": ("hatsim.params", "SimOptions"),
-         "load_scenario": ("hatsim.io.scenario", "load_scenario")}
+         "load_scenario": ("hatsim.io.scenario", "load_scenario"),
+         "sweep": ("hatsim.sweeps", "sweep")}
 
 
 def __getattr__(name):
@@ -42,4 +44,4 @@ def __getattr__(name):
 
 
 __all__ = ["Driver", "HatsimInputError", "Result", "Route", "SimOptions", "Truck",
-           "load_scenario", "paper_profile", "preset", "simulate", "__version__"]
+           "load_scenario", "paper_profile", "preset", "simulate", "sweep", "__version__"]

@@ -240,6 +240,43 @@ def vecto(
                    f"CO2 {k['co2_g_per_km']:.0f} g/km")
 
 
+@app.command()
+def sweep(
+    sweep_file: Path = typer.Argument(..., help="Sweep TOML file (a base scenario and what "
+                                      "varies)."),
+    out: Path = typer.Option(..., "--out", help="Folder for the results; a folder of the "
+                             "same sweep is resumed (only missing points run)."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Local processes (default: "
+                                          "all cores)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a "
+                                            "dask.distributed scheduler to run on."),
+    chunk_size: Optional[int] = typer.Option(None, "--chunk-size", help="Points per task "
+                                             "(default: about 8 tasks a worker, at most 64)."),
+    figure: bool = typer.Option(True, "--figure/--no-figure", help="Draw the figures."),
+):
+    """Run every point of a parameter sweep: a row per point (the varied keys, every KPI,
+    the saving against the conventional truck, status and error) in DIR/results.parquet/
+    and DIR/results.csv, and the figures."""
+    from hatsim.sweeps import sweep as run_sweep
+
+    try:
+        df = run_sweep(sweep_file, out, workers=workers, scheduler=scheduler,
+                       chunk_size=chunk_size, figures=figure)
+    except HatsimInputError as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        typer.echo(f"hatsim: interrupted; the points done are kept in {out}/: run the same "
+                   "command to finish the sweep", err=True)
+        raise typer.Exit(code=130) from None
+    counts = df["status"].value_counts().to_dict() if "status" in df else {}
+    said = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+    typer.echo(f"{len(df)} points ({said}); wrote {out / 'results.parquet'}/ and "
+               f"{out / 'results.csv'}")
+    failed = df[df["status"] == "error"] if "status" in df else df.iloc[:0]
+    for _, row in failed.head(3).iterrows():
+        typer.echo(f"hatsim: note: point {int(row['point'])} failed: {row['error']}", err=True)
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point. A usage error (an unknown option, a value of the wrong type)
     is one line on stderr and exit status 2, like every other bad input."""
