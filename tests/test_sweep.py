@@ -244,6 +244,7 @@ def test_killed_sweep_resumes_only_missing_points(tmp_path):
     assert 3 <= len(done) < n
     r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+    assert "points/s" not in r.stderr            # no progress bar where stderr is no terminal
     after = {p.name: set(pd.read_parquet(p)["point"]) for p in parts_dir.glob("part-*")}
     new = {k: v for k, v in after.items() if k not in before}
     ran = set().union(*new.values())
@@ -258,7 +259,10 @@ def test_in_memory_sweep_and_kpis_only_path(tmp_path):
     from hatsim import load_scenario, simulate
     from hatsim.sim.run import simulate_kpis
 
+    import hatsim
+
     f = _files(tmp_path, 'scenario = "base.toml"\n[vary]\n"strategy.name" = ["rules"]\n')
+    assert hatsim.sweep is sweep
     df = sweep(f, None, workers=1, progress=False)
     assert len(df) == 1 and df["status"].iloc[0] == "ok"
     sc = load_scenario(tmp_path / "base.toml")

@@ -251,7 +251,7 @@ def sweep(
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of a "
                                             "dask.distributed scheduler to run on."),
     chunk_size: Optional[int] = typer.Option(None, "--chunk-size", help="Points per task "
-                                             "(default: about 8 tasks a worker, at most 64)."),
+                                             "(default: about 16 tasks a worker, at most 32)."),
     figure: bool = typer.Option(True, "--figure/--no-figure", help="Draw the figures."),
 ):
     """Run every point of a parameter sweep: a row per point (the varied keys, every KPI,

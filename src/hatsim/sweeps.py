@@ -75,6 +75,12 @@ FORMAT = 1
 RESULTS = "results.parquet"
 MANIFEST = "sweep.json"
 MAX_POINTS = 1_000_000
+CHUNKS_PER_WORKER = 16
+"""Default chunking: enough chunks that the last ones leave a worker idle for little of the
+sweep (a chunk is at most 1/16 of a worker's share) ..."""
+CHUNK_MAX = 32
+"""... and at most this many points in one, so that results come back (and are saved) every
+second or two on a 30-50 ms point, while a task's scheduling costs little beside it."""
 
 
 @dataclass
@@ -640,7 +646,8 @@ def read_results(out: str | Path) -> pd.DataFrame:
 
 def _chunks(todo: list, workers: int, chunk_size: int | None) -> list[list]:
     if chunk_size is None:
-        chunk_size = max(1, min(64, math.ceil(len(todo) / (8 * max(workers, 1)))))
+        per_worker = CHUNKS_PER_WORKER * max(workers, 1)
+        chunk_size = max(1, min(CHUNK_MAX, math.ceil(len(todo) / per_worker)))
     return [todo[i:i + chunk_size] for i in range(0, len(todo), chunk_size)]
 
 
@@ -729,7 +736,8 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
     scheduler : str, optional
         Address of a ``dask.distributed`` scheduler (``tcp://host:8786``) to run on instead.
     chunk_size : int, optional
-        Points per task (default: enough for about 8 tasks a worker, at most 64).
+        Points per task (default: about :data:`CHUNKS_PER_WORKER` tasks a worker, at most
+        :data:`CHUNK_MAX` points).
     progress : bool, optional
         A progress bar on stderr; default: when stderr is a terminal.
     figures : bool
