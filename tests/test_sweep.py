@@ -204,8 +204,9 @@ def test_dask_local_cluster_gives_identical_results(local_run, tmp_path):
     f, _, df = local_run
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
-        got = sweep(f, tmp_path / "dask", scheduler=cluster.scheduler_address, chunk_size=3,
-                    progress=False)
+        # chunked for the cluster's two threads (one point a chunk here), not as local_run
+        got = sweep(f, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    assert len(list((tmp_path / "dask" / RESULTS).glob("part-*"))) == N_POINTS
     _same(df, got)
 
 

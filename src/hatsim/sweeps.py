@@ -622,11 +622,16 @@ def _write_part(out: Path, rows: list[dict]) -> None:
 
 
 def _ordered(df: pd.DataFrame, keys: list | None = None) -> pd.DataFrame:
-    """Columns: point, the varied keys, status, error, then the rest as they came."""
+    """Columns: point, the varied keys, status, error, then the rest as they came; a
+    missing value is NaN however the points were chunked (a KPI column that a failed point
+    lacks reads None beside other rows' values, NaN from a part of its own)."""
     keys = keys if keys is not None else [c for c in df.columns if "." in c]
     first = ["point"] + [k for k in keys if k in df.columns] + ["status", "error"]
     first = [c for c in first if c in df.columns]
-    return df[first + [c for c in df.columns if c not in first]]
+    df = df[first + [c for c in df.columns if c not in first]].copy()
+    for c in df.columns[df.dtypes == object]:
+        df[c] = df[c].where(df[c].notna(), np.nan)
+    return df
 
 
 def read_results(out: str | Path) -> pd.DataFrame:
@@ -636,8 +641,8 @@ def read_results(out: str | Path) -> pd.DataFrame:
     if not parts:
         return pd.DataFrame({"point": pd.Series([], dtype="int64")})
     df = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-    return df.sort_values("point", kind="stable").drop_duplicates("point").reset_index(
-        drop=True)
+    return _ordered(df.sort_values("point", kind="stable").drop_duplicates("point")
+                    .reset_index(drop=True))
 
 
 # --------------------------------------------------------------------------------------------
@@ -651,9 +656,10 @@ def _chunks(todo: list, workers: int, chunk_size: int | None) -> list[list]:
     return [todo[i:i + chunk_size] for i in range(0, len(todo), chunk_size)]
 
 
-def _local(job, chunks, workers):
+def _local(job, todo, workers, chunk_size):
     """Chunks' rows as they finish, on ``workers`` local processes (spawned, each loading
     the compiled loop once)."""
+    chunks = _chunks(todo, workers, chunk_size)
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -668,8 +674,9 @@ def _local(job, chunks, workers):
                 f.cancel()
 
 
-def _dask(job, chunks, scheduler):
-    """Chunks' rows as they finish, on the ``dask.distributed`` cluster at ``scheduler``."""
+def _dask(job, todo, workers, chunk_size, scheduler):
+    """Chunks' rows as they finish, on the ``dask.distributed`` cluster at ``scheduler``
+    (chunked for its threads when ``workers`` is None)."""
     try:
         from distributed import Client, as_completed
     except ImportError:  # pragma: no cover - a dependency
@@ -681,6 +688,10 @@ def _dask(job, chunks, scheduler):
         raise HatsimInputError(f"cannot connect to the dask scheduler at {scheduler!r}: {exc}",
                                field="--scheduler") from None
     try:
+        if workers is None:
+            info = client.scheduler_info().get("workers", {})
+            workers = max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
+        chunks = _chunks(todo, workers, chunk_size)
         [job_f] = client.scatter([job], broadcast=True)
         futures = [client.submit(run_chunk, job_f, c, pure=False) for c in chunks]
         try:
@@ -693,14 +704,14 @@ def _dask(job, chunks, scheduler):
         client.close()
 
 
-def _n_workers(workers, scheduler) -> int:
+def _n_workers(workers, scheduler) -> int | None:
     if workers is not None:
         if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
             raise HatsimInputError(f"--workers = {workers!r}: allowed an integer >= 1",
                                    field="--workers")
         return workers
     if scheduler is not None:
-        return 8
+        return None                      # the cluster's threads, once connected
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
         os.cpu_count() or 1)
 
@@ -732,7 +743,7 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
         written (and nothing can be resumed).
     workers : int, optional
         Local processes (default: every core this process may use); with ``scheduler``, the
-        number of workers the points are chunked for (default 8).
+        number of workers the points are chunked for (default: the cluster's threads).
     scheduler : str, optional
         Address of a ``dask.distributed`` scheduler (``tcp://host:8786``) to run on instead.
     chunk_size : int, optional
@@ -759,11 +770,10 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
     done = _open_out(Path(out), sw) if out is not None else set()
     todo = [(i, p) for i, p in enumerate(sw.points) if i not in done]
     job = {"base": sw.base, "base_dir": sw.base_dir, "mass": sw.mass, "tare_kg": sw.tare_kg}
-    chunks = _chunks(todo, n_workers, chunk_size)
     rows: list[dict] = []
-    if chunks:
-        gen = (_dask(job, chunks, scheduler) if scheduler is not None
-               else _local(job, chunks, n_workers))
+    if todo:
+        gen = (_dask(job, todo, n_workers, chunk_size, scheduler) if scheduler is not None
+               else _local(job, todo, n_workers, chunk_size))
         t0 = time.perf_counter()
         with _progress(progress) as bar:
             task = bar.add_task("sweep", total=len(sw.points), completed=len(done), rate="-")
