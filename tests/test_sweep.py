@@ -262,15 +262,20 @@ def test_in_memory_sweep_and_kpis_only_path(tmp_path):
 
     import hatsim
 
-    f = _files(tmp_path, 'scenario = "base.toml"\n[vary]\n"strategy.name" = ["rules"]\n')
+    f = _files(tmp_path, 'scenario = "base.toml"\n[vary]\n"strategy.assist_above" = [0.6]\n'
+                         '"truck.trailer.payload_kg" = [10000, 23700]\n')
     assert hatsim.sweep is sweep
     df = sweep(f, None, workers=1, progress=False)
-    assert len(df) == 1 and df["status"].iloc[0] == "ok"
-    sc = load_scenario(tmp_path / "base.toml")
+    assert list(df["status"]) == ["ok", "ok"]
+    assert not (tmp_path / RESULTS).exists()
+    # the payload is driven (the mass follows it) and each payload has its own baseline
+    assert df["gross_mass_kg"].diff().iloc[1] == pytest.approx(13700)
+    assert df["baseline_fuel_l_per_100km"].iloc[1] > df["baseline_fuel_l_per_100km"].iloc[0]
+    sc = load_scenario(tmp_path / "base.toml")       # payload 23 700 kg: the preset's
     k, truck = simulate_kpis(sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
     full = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
     assert k == full.kpis and truck == full.truck
-    assert df["fuel_g"].iloc[0] == pytest.approx(k["fuel_g"], rel=1e-12)
+    assert df["fuel_g"].iloc[1] == pytest.approx(k["fuel_g"], rel=1e-12)
 
 
 def test_pareto_front():
