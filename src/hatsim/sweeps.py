@@ -52,9 +52,9 @@ import sys
 import time
 import traceback
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, get_args
+from typing import get_args
 
 import numpy as np
 import pandas as pd
@@ -97,7 +97,7 @@ class Sweep:
     mass: str = "follow"
     name: str = "sweep"
     tare_kg: float | None = None
-    meta: dict = field(default_factory=dict)
+    """The base scenario's conventional trailer less its payload [kg] (``mass = 'follow'``)."""
 
     @property
     def hash(self) -> str:
