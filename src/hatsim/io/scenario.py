@@ -140,21 +140,31 @@ def _bare(exc: HatsimInputError) -> str:
     return str(exc).removeprefix(f"{exc.source}: ") if exc.source else str(exc)
 
 
-def _read_toml(path: Path, src: str) -> dict:
+def read_toml(path: str | Path, what: str = "scenario") -> dict:
+    """The contents of a TOML file; a missing, unreadable or malformed file raises a
+    :class:`HatsimInputError` naming it."""
+    path = Path(path)
+    src = str(path)
     if not path.is_file():
-        raise HatsimInputError("scenario file not found", source=src)
+        raise HatsimInputError(f"{what} file not found", source=src)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise HatsimInputError(f"not valid TOML: {exc}", source=src) from None
     except UnicodeDecodeError:
         raise HatsimInputError("not a UTF-8 text file", source=src) from None
     except OSError as exc:
         raise HatsimInputError(f"cannot read the file: {exc.strerror}", source=src) from None
+
+
+def _read_scenario(path: Path) -> dict:
+    """A scenario file's contents; one that sets nothing is refused."""
+    data = read_toml(path)
     if not data:
         raise HatsimInputError("nothing is set: the file is empty or holds only comments and "
                                "blank lines; give at least one section, e.g. [route] and "
-                               "[driver] (examples/ has scenarios to start from)", source=src)
+                               "[driver] (examples/ has scenarios to start from)",
+                               source=str(path))
     return data
 
 
@@ -166,7 +176,7 @@ def load_scenario_route(path: str | Path):
 
     path = Path(path)
     src = str(path)
-    spec = _read_toml(path, src).get("route", {"kind": "paper"})
+    spec = _read_scenario(path).get("route", {"kind": "paper"})
     if not isinstance(spec, dict):
         raise HatsimInputError(f"route = {spec!r} must be a table ([route])", source=src)
     spec = dict(spec)
@@ -183,8 +193,16 @@ def load_scenario(path: str | Path) -> Scenario:
     A file that sets nothing (empty, blank or only comments) is refused rather than run with
     every default: it is more likely the wrong file than a wish for the defaults."""
     path = Path(path)
-    src = str(path)
-    data = _read_toml(path, src)
+    return scenario_from_data(_read_scenario(path), path.parent, str(path), name=path.stem)
+
+
+def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenario",
+                       cache: dict | None = None) -> Scenario:
+    """Validate a scenario given as the contents of its file (``data``); files it names are
+    relative to ``base``, errors name ``src``. ``cache`` (a dict kept by the caller) keeps
+    the presets and routes already built, for callers that build many scenarios that share
+    them (a sweep)."""
+    path = Path(base) / f"{name}.toml"
     bad = set(data) - TOP_KEYS
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "
@@ -196,14 +214,25 @@ def load_scenario(path: str | Path) -> Scenario:
     if "name" in data and not isinstance(data["name"], str):
         raise HatsimInputError(f"name = {data['name']!r} must be a string", source=src)
     tspec: dict[str, Any] = dict(data.get("truck", {}))
-    name = tspec.pop("preset", "generic_40t")
+    preset_name = tspec.pop("preset", "generic_40t")
     try:
-        truck = preset(name)
-    except HatsimInputError as exc:
+        key = ("preset", preset_name)
+        truck = cache[key] if cache is not None and key in cache else preset(preset_name)
+        if cache is not None:
+            cache[key] = truck
+    except (HatsimInputError, TypeError) as exc:
         raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
         truck = with_overrides(truck, tspec, source=src, prefix="truck")
-    route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
+    rspec = data.get("route", {"kind": "paper"})
+    key = ("route", repr(sorted(rspec.items())) if isinstance(rspec, dict) else repr(rspec),
+           str(base))
+    if cache is not None and key in cache:
+        route = cache[key]
+    else:
+        route = _route(rspec, path.parent, src)
+        if cache is not None:
+            cache[key] = route
     dspec = dict(data.get("driver", {}))
     if "cruise_speed_kmh" in dspec and "cruise_speed_mps" in dspec:
         raise HatsimInputError("driver: give cruise_speed_kmh or cruise_speed_mps, not both",
@@ -239,7 +268,7 @@ def load_scenario(path: str | Path) -> Scenario:
     except HatsimInputError as exc:
         where = "strategy.name" if exc.field == "strategy" else f"strategy.{exc.field}"
         raise HatsimInputError(f"{where}: {exc}", source=src) from None
-    return Scenario(name=data.get("name", path.stem), truck=truck, route=route, driver=driver,
+    return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src, energy=energy)
 
 

@@ -13,7 +13,7 @@ import pandas as pd
 from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
-from hatsim.kpis import DIESEL, FuelSpec, trip_kpis
+from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, trip_kpis
 from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.sim import layout
@@ -129,6 +129,35 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         ``time_speed_not_held_s`` say so. If the trip cannot be finished (for example a grade
         the truck cannot climb), the KPI ``completed`` is False.
     """
+    df, kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
+                                                      fuel, energy, pd.DataFrame)
+    return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
+                  strategy=strategy.name)
+
+
+def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
+                  driver: Driver | dict | None = None, options: SimOptions | dict | None = None,
+                  *, fuel: FuelSpec = DIESEL,
+                  energy: EnergyOptions | dict | None = None) -> tuple[dict, Truck]:
+    """The KPIs of :func:`simulate` without its time series: the same run, its KPIs read
+    from the loop's records (:class:`hatsim.kpis.RecordColumns`) without building a
+    DataFrame, the records dropped then (for sweeps of many runs).
+
+    Returns
+    -------
+    kpis : dict
+        As ``simulate(...).kpis``.
+    truck : Truck
+        The truck that ran (the strategy's vehicle: the conventional one strips the e-axle).
+    """
+    _, kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy,
+                                   RecordColumns)
+    return kpis, truck
+
+
+def _run(truck, route, strategy, driver, options, fuel, energy, frame):
+    """The run behind :func:`simulate` and :func:`simulate_kpis`; ``frame`` turns the
+    records into what the KPIs read (a DataFrame, or :class:`hatsim.kpis.RecordColumns`)."""
     if not isinstance(truck, Truck):
         raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
                                f", not {type(truck).__name__}", field="truck")
@@ -143,11 +172,10 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
     strategy = _strategy(strategy)
     truck = strategy.vehicle(truck)
     records = run_records(truck, route, strategy, driver, options, energy)
-    df = pd.DataFrame(records)
+    df = frame(records)
     soc_start, soc_target = soc_plan(truck, energy)
     kpis = trip_kpis(df, truck, route, fuel, drive_mode=MODE_DRIVE, energy=energy,
                      soc_start=soc_start)
     kpis["strategy"] = strategy.name
     kpis.update(strategy.report())
-    return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
-                  strategy=strategy.name)
+    return df, kpis, truck, strategy, driver, options
