@@ -106,11 +106,15 @@ def run(
     scenario: Path = typer.Argument(..., help="Scenario TOML file."),
     out: Path = typer.Option(Path("out/run"), "--out", help="Folder for the outputs."),
     json_out: bool = typer.Option(False, "--json", help="Also print the KPIs as JSON."),
-    figure: bool = typer.Option(True, "--figure/--no-figure", help="Write timeseries.png."),
+    figure: bool = typer.Option(True, "--figure/--no-figure", help="Write the figures "
+                                "(PNG) and report.html."),
 ):
     """Run one time-domain simulation from a scenario file.
 
-    Writes timeseries.parquet, timeseries.csv and kpis.json (and timeseries.png) into --out.
+    Writes timeseries.parquet, timeseries.csv and kpis.json into --out, and the figures
+    (timeseries.png, speed.png, elevation.png, power.png, soc.png with a battery, fuel.png,
+    axle_loads.png) and report.html, a self-contained report (KPIs, figures, the scenario,
+    the checksums of its files).
     """
     from hatsim.io.export import dumps, timeseries_writers, write_atomically
     from hatsim.io.scenario import load_scenario
@@ -127,7 +131,10 @@ def run(
         if figure:
             from hatsim.report.figures import timeseries_figure
 
+            from hatsim.report.html import report_writers
+
             writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p, title=sc.name)
+            writers.update(report_writers(res, title=sc.name, scenario=sc))
         write_atomically(out, writers)
     except HatsimInputError as exc:
         _fail(exc)
@@ -155,8 +162,9 @@ def compare(
     scenario: Path = typer.Argument(..., help="Scenario TOML file (truck, route, driver)."),
     strategies: str = typer.Option("conventional,paper,rules,kingpin,ecms,dp", "--strategies",
                                    help="Comma-separated strategy names."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder for compare.json and "
-                                       "compare.csv."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for compare.json, "
+                                       "compare.csv, compare.png, the figures and "
+                                       "report.html (the runs side by side)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object keyed by "
                                   "strategy."),
 ):
@@ -189,11 +197,14 @@ def compare(
         table = c.to_dict()
         if out is not None:
             from hatsim.report.figures import strategies_figure
+            from hatsim.report.html import report_writers
 
             write_atomically(out, {
                 "compare.json": lambda p: p.write_text(dumps(table) + "\n"),
                 "compare.csv": lambda p: c.table.to_csv(p, float_format="%.6g"),
-                "compare.png": lambda p: strategies_figure(c.results, p, sc.name)})
+                "compare.png": lambda p: strategies_figure(c.results, p, sc.name),
+                **report_writers(c.results, title=f"{sc.name}: strategies compared",
+                                 scenario=sc, comparison=c.table)})
     except HatsimInputError as exc:
         _fail(exc)
     incomplete = [n for n, r in table.items() if not r["completed"]]
@@ -206,8 +217,8 @@ def compare(
         typer.echo(f"{sc.name}: {sc.route.length_m / 1000:.2f} km, {c.energy.mode}")
         typer.echo(text_table(c))
         if out is not None:
-            typer.echo(f"wrote {out / 'compare.json'}, {out / 'compare.csv'} and "
-                       f"{out / 'compare.png'}")
+            typer.echo(f"wrote {out / 'compare.json'}, {out / 'compare.csv'}, "
+                       f"{out / 'compare.png'}, the figures and {out / 'report.html'}")
 
 
 @app.command()

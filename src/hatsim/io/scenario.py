@@ -63,9 +63,12 @@ class Scenario:
     options: SimOptions
     source: str
     energy: EnergyOptions = None
+    inputs: tuple[Path, ...] = ()
+    """Every file the scenario read: the scenario itself, its route file, a strategy's plan
+    or module file (absolute paths; the report gives their checksums)."""
 
 
-def _route(spec: dict, base: Path, src: str) -> Route:
+def _route(spec: dict, base: Path, src: str, inputs: list | None = None) -> Route:
     spec = dict(spec)
     kind = spec.pop("kind", None if "path" in spec else "paper")
     if kind == "paper":
@@ -91,7 +94,10 @@ def _route(spec: dict, base: Path, src: str) -> Route:
         except TypeError as exc:
             raise HatsimInputError(f"route: {exc}", source=src) from None
     if kind is None or kind in ROUTE_OPTIONS:
-        return _route_file(kind, spec, base, src).route
+        rf = _route_file(kind, spec, base, src)
+        if inputs is not None:
+            inputs.append(Path(rf.path).resolve())
+        return rf.route
     raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', "
                            f"{', '.join(repr(k) for k in ROUTE_OPTIONS)} (or give route.path "
                            "alone: the kind follows from its suffix)", source=src)
@@ -203,7 +209,8 @@ def load_scenario(path: str | Path) -> Scenario:
         raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
         truck = with_overrides(truck, tspec, source=src, prefix="truck")
-    route = _route(data.get("route", {"kind": "paper"}), path.parent, src)
+    inputs = [path.resolve()]
+    route = _route(data.get("route", {"kind": "paper"}), path.parent, src, inputs)
     dspec = dict(data.get("driver", {}))
     if "cruise_speed_kmh" in dspec and "cruise_speed_mps" in dspec:
         raise HatsimInputError("driver: give cruise_speed_kmh or cruise_speed_mps, not both",
@@ -229,18 +236,22 @@ def load_scenario(path: str | Path) -> Scenario:
     sname = sspec.get("name", "none")
     if "module" in sspec:
         load_strategy_module(sspec["module"], path.parent, src)
+        if sspec["module"].endswith(".py"):
+            inputs.append((path.parent / sspec["module"]).resolve())
     if "path" in sparams:
         if not isinstance(sparams["path"], str):
             raise HatsimInputError(f"strategy.path = {sparams['path']!r} must be a file name "
                                    "(a string)", source=src)
         sparams["path"] = str((path.parent / sparams["path"]).resolve())
+        inputs.append(Path(sparams["path"]))
     try:
         strategy = strategy_by_name(sname, **sparams)
     except HatsimInputError as exc:
         where = "strategy.name" if exc.field == "strategy" else f"strategy.{exc.field}"
         raise HatsimInputError(f"{where}: {exc}", source=src) from None
     return Scenario(name=data.get("name", path.stem), truck=truck, route=route, driver=driver,
-                    strategy=strategy, options=options, source=src, energy=energy)
+                    strategy=strategy, options=options, source=src, energy=energy,
+                    inputs=tuple(inputs))
 
 
 def load_strategy_module(spec, base: Path, src: str) -> None:

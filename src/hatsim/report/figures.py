@@ -198,3 +198,159 @@ def route_figure(rf, summary: dict, path: Path, title: str = "") -> Path:
     ax2.set_ylabel("grade [%]")
     ax2.set_xlabel("distance [km]")
     return _save(plt, fig, (ax1, ax2), path)
+
+
+# ---------------------------------------------------------------------------------------------
+# A run's figures (``hatsim run``, ``hatsim compare``, ``Result.plot``, the HTML report)
+
+RESULT_FIGURES = {
+    "speed": "speed and target speed against distance",
+    "elevation": "elevation and grade against distance",
+    "power": "engine and e-axle motor power against distance",
+    "soc": "battery state of charge against distance",
+    "fuel": "cumulative fuel against distance",
+    "axle_loads": "normal load on each axle against distance",
+}
+"""The figures of a run, by name (file ``NAME.png``), with what each shows."""
+
+THIN_POINTS = 2000
+"""Longer traces are drawn through the minimum and maximum of each of this many distance
+bins: the same picture (peaks kept), drawn in a fraction of the time."""
+
+
+def _thin(x, y, n: int = THIN_POINTS):
+    """``(x, y)`` reduced to the first, minimum, maximum and last point of each of ``n``
+    bins of the index (in the order they come), so that a line through them shows every
+    peak of the full trace."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.size <= 4 * n:
+        return x, y
+    edges = np.linspace(0, x.size, n + 1).astype(int)
+    starts = edges[:-1]
+    lo = np.minimum.reduceat(y, starts)
+    hi = np.maximum.reduceat(y, starts)
+    # indices of each bin's minimum and maximum: the first position where it is reached
+    idx = [starts, edges[1:] - 1]
+    for ext in (lo, hi):
+        hit = np.flatnonzero(y == np.repeat(ext, np.diff(edges)))
+        b = np.searchsorted(edges, hit, side="right") - 1
+        first = np.unique(b, return_index=True)[1]
+        idx.append(hit[first])
+    keep = np.unique(np.concatenate(idx))
+    return x[keep], y[keep]
+
+
+def _figure(rows: int, height: float):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, height), layout="constrained")
+    axs = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    axs[-1].set_xlabel("distance [km]")
+    return fig, axs
+
+
+def _runs(results) -> dict:
+    """``{name: Result}`` from one Result or a mapping of them."""
+    return dict(results) if isinstance(results, dict) else {results.strategy: results}
+
+
+def _label(name: str, what: str, many: bool) -> str:
+    return f"{name}: {what}" if many else what
+
+
+def result_figure(results, name: str, title: str = ""):
+    """One figure of :data:`RESULT_FIGURES` for one run or several (one line each).
+
+    Parameters
+    ----------
+    results : Result or dict
+        A :class:`hatsim.sim.result.Result`, or run name -> Result (runs side by side, as
+        ``hatsim compare`` has them).
+    name : str
+        A key of :data:`RESULT_FIGURES`.
+    title : str
+        The figure's title (default: what it shows).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Not attached to pyplot: ``fig.savefig(path)`` writes it, Jupyter shows it.
+    """
+    from hatsim.errors import HatsimInputError
+
+    if name not in RESULT_FIGURES:
+        raise HatsimInputError(f"unknown figure {name!r}; allowed: "
+                               f"{', '.join(RESULT_FIGURES)}", field="figure")
+    runs = _runs(results)
+    many = len(runs) > 1
+    colours = [f"C{i}" for i in range(10)]
+    first = next(iter(runs.values())).df
+    if name == "elevation":
+        fig, (ax1, ax2) = _figure(2, 5.5)
+        km = first["distance_m"].to_numpy() / 1000.0
+        ax1.plot(*_thin(km, first["elevation_m"]), color="tab:brown")
+        ax1.set_ylabel("elevation [m]")
+        ax2.plot(*_thin(km, 100.0 * first["grade"].to_numpy()), color="tab:gray", lw=0.8)
+        ax2.axhline(0.0, color="k", lw=0.5)
+        ax2.set_ylabel("grade [%]")
+        ax1.set_title(title or RESULT_FIGURES[name])
+        return fig
+    rows = 3 if name == "axle_loads" else 2 if name == "power" else 1
+    fig, axs = _figure(rows, {1: 3.8, 2: 6.0, 3: 7.5}[rows])
+    for i, (run, res) in enumerate(runs.items()):
+        df = res.df
+        c = colours[i % len(colours)]
+        km = df["distance_m"].to_numpy() / 1000.0
+        if name == "speed":
+            axs[0].plot(*_thin(km, df["speed_mps"].to_numpy() * 3.6), color=c, lw=0.9,
+                        label=_label(run, "speed", many))
+            if i == 0:
+                axs[0].plot(*_thin(km, df["target_speed_mps"].to_numpy() * 3.6), color="k",
+                            lw=0.7, ls="--", label="target")
+            axs[0].set_ylabel("speed [km/h]")
+        elif name == "power":
+            axs[0].plot(*_thin(km, df["engine_power_w"].to_numpy() / 1000.0), color=c, lw=0.8,
+                        label=run if many else "engine")
+            axs[1].plot(*_thin(km, df["em_power_w"].to_numpy() / 1000.0), color=c, lw=0.8,
+                        label=run if many else "e-axle motor")
+            axs[0].set_ylabel("engine [kW]")
+            axs[1].set_ylabel("e-axle motor [kW]\n(< 0 regenerating)")
+            axs[1].axhline(0.0, color="k", lw=0.5)
+        elif name == "soc":
+            if res.truck.battery is not None:
+                axs[0].plot(*_thin(km, df["soc"].to_numpy()), color=c, lw=0.9, label=run)
+            axs[0].set_ylabel("SOC [-]")
+        elif name == "fuel":
+            fuel_kg = np.cumsum(df["fuel_rate_g_per_s"].to_numpy() * df["dt_s"].to_numpy())
+            axs[0].plot(*_thin(km, fuel_kg / 1000.0), color=c, lw=0.9, label=run)
+            axs[0].set_ylabel("fuel [kg]")
+        else:
+            for ax, col, axle in zip(axs, ("n1_n", "n2_n", "n3_n"),
+                                     ("tractor front axle", "tractor drive axle",
+                                      "trailer axles")):
+                ax.plot(*_thin(km, df[col].to_numpy() / 1000.0), color=c, lw=0.8, label=run)
+                ax.set_ylabel(f"{axle}\n[kN]")
+    axs[0].set_title(title or RESULT_FIGURES[name])
+    for ax in axs:
+        if ax.lines and (many or name == "speed"):
+            ax.legend(loc="best", fontsize=8, ncol=3 if many else 1)
+    return fig
+
+
+def result_figure_names(results) -> list[str]:
+    """The figures that a run (or the runs) have: the SOC only when a truck has a battery."""
+    runs = _runs(results)
+    has_battery = any(r.truck.battery is not None for r in runs.values())
+    return [n for n in RESULT_FIGURES if n != "soc" or has_battery]
+
+
+def png_bytes(fig, dpi: int = 110) -> bytes:
+    """The figure as PNG bytes."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()

@@ -30,6 +30,31 @@ class Result:
     units = COLUMN_UNITS
     docs = COLUMN_DOCS
 
+    def plot(self, figure: str = "speed", title: str = ""):
+        """One of the run's figures (:data:`hatsim.report.figures.RESULT_FIGURES`: 'speed',
+        'elevation', 'power', 'soc', 'fuel', 'axle_loads') as a matplotlib Figure, not
+        attached to pyplot: ``res.plot("power").savefig("power.png")``; Jupyter shows it."""
+        from hatsim.report.figures import result_figure
+
+        return result_figure(self, figure, title=title)
+
+    def to_html(self, path, *, title: str | None = None, scenario=None):
+        """Write the self-contained HTML report of this run to ``path``
+        (:func:`hatsim.report.html.report_html`): KPI tables, the figures embedded, the
+        parameters, the hatsim version; with a ``scenario``
+        (:func:`hatsim.load_scenario`), its file echoed back and the checksums of the files
+        it read. Returns the path."""
+        from hatsim.report.html import write_report
+
+        return write_report(path, self, title=title or getattr(scenario, "name", None)
+                            or f"{self.truck.name} on {self.route.name}", scenario=scenario)
+
+    def _repr_html_(self) -> str:
+        """The summary KPI table, as Jupyter shows a Result."""
+        from hatsim.report.html import kpi_table_html
+
+        return kpi_table_html(self)
+
     def energy_balance(self) -> dict:
         """Trip energies [J] of every source and sink and the relative residual
         (:func:`hatsim.kpis.energy_balance`)."""
