@@ -6,6 +6,7 @@ Every bad input ends as one line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Optional
@@ -342,11 +343,21 @@ def route_text(summary: dict) -> str:
 
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point. A usage error (an unknown option, a value of the wrong type)
-    is one line on stderr and exit status 2, like every other bad input."""
+    is one line on stderr and exit status 2, like every other bad input. SIGINT and SIGTERM
+    end the command with one line on stderr and exit status 130 or 143, the outputs of
+    --out left as they were (:func:`hatsim.io.export.write_atomically`)."""
+    from hatsim.signals import Interrupted, install
+
     # click's UsageError (typer vendors click in recent versions; BadParameter derives from it)
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+    install()
     try:
         code = app(args=argv, standalone_mode=False)
+    except (Interrupted, KeyboardInterrupt) as exc:
+        if not isinstance(exc, Interrupted):          # raised before install() took effect
+            exc = Interrupted(signal.SIGINT)
+        typer.echo(f"hatsim: interrupted by {exc} (nothing half-written is left)", err=True)
+        sys.exit(exc.exit_status)
     except usage_error as exc:
         if type(exc).__name__ == "NoArgsIsHelpError":      # plain `hatsim`: the help
             typer.echo(exc.format_message(), err=True)
