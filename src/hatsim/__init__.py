@@ -9,8 +9,8 @@ The public API:
 - ``load_scenario(path)`` (:mod:`hatsim.io.scenario`);
 - strategies: ``hatsim.strategies`` (``Strategy``, ``register``, ``decision``).
 
-The simulation and the scenario reader are imported on first use, so ``import hatsim``
-stays light.
+Everything but the errors is imported on first use, so ``import hatsim`` (and ``hatsim
+--help``) stays light.
 """
 
 from pathlib import Path as _Path
@@ -20,12 +20,13 @@ from hatsim._numba_cache import ensure_cache_dir as _ensure_cache_dir
 _ensure_cache_dir(_Path(__file__).resolve().parent)
 
 from hatsim.errors import HatsimInputError  # noqa: E402 (after the numba cache set-up)
-from hatsim.road import Route, paper_profile  # noqa: E402
-from hatsim.vehicle import Truck, preset  # noqa: E402
 
 __version__ = "0.1.0"
 
-_LAZY = {"simulate": ("hatsim.sim", "simulate"), "Result": ("hatsim.sim", "Result"),
+# numpy, pydantic and what comes after them load on first use: `hatsim --help` needs none
+_LAZY = {"Route": ("hatsim.road", "Route"), "paper_profile": ("hatsim.road", "paper_profile"),
+         "Truck": ("hatsim.vehicle", "Truck"), "preset": ("hatsim.vehicle", "preset"),
+         "simulate": ("hatsim.sim", "simulate"), "Result": ("hatsim.sim", "Result"),
          "Driver": ("hatsim.params", "Driver"), "SimOptions": ("hatsim.params", "SimOptions"),
          "load_scenario": ("hatsim.io.scenario", "load_scenario")}
 

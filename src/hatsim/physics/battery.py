@@ -64,7 +64,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba.extending import register_jitable
+from hatsim._jit import register_jitable
 
 from hatsim.errors import HatsimInputError, is_number
 

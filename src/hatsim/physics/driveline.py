@@ -30,8 +30,7 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
-from scipy.spatial import Delaunay
+from hatsim._jit import register_jitable
 from threadpoolctl import ThreadpoolController
 
 from hatsim.errors import HatsimInputError
@@ -317,6 +316,8 @@ def _triangulate_cached(data: bytes, shape: tuple, ratio: float):
                                field="loss_map")
     xy = np.column_stack([pts[:, 0] * RPM_TO_RADPS, (pts[:, 1] - pts[:, 2]) * ratio])
     try:
+        from scipy.spatial import Delaunay   # here: building a preset needs no scipy
+
         tri = Delaunay(xy)
     except Exception as exc:  # scipy raises QhullError for degenerate point sets
         raise HatsimInputError(f"loss map cannot be triangulated ({exc.__class__.__name__}); "

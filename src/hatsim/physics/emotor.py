@@ -190,8 +190,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
-from scipy.optimize import nnls
+from hatsim._jit import register_jitable
 
 from hatsim.errors import HatsimInputError, is_number
 from hatsim.vehicle import RPM_TO_RADPS
@@ -878,6 +877,8 @@ def fit_loss_model(torque_nm, speed_radps, efficiency, field_weakening_speed_rad
     aw = a * row[:, None]
     scale = np.linalg.norm(aw, axis=0)
     scale[scale == 0.0] = 1.0
+    from scipy.optimize import nnls      # here: a run without a map needs no scipy.optimize
+
     k, _ = nnls(aw / scale, loss * row)
     k = k / scale
     rms = float(np.sqrt(np.mean((a @ k - loss) ** 2)))

@@ -28,7 +28,6 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import Delaunay
 
 from hatsim.errors import HatsimInputError
 from hatsim.physics.driveline import delaunay_linear, hull_range
@@ -264,6 +263,8 @@ class FuelMap:
             raise HatsimInputError("fuel map values must be finite and fuel >= 0",
                                    source=source, field="fuel_map")
         try:
+            from scipy.spatial import Delaunay   # here: building a preset needs no scipy
+
             self._tri = Delaunay(np.column_stack([pts[:, 1], pts[:, 0]]))
         except Exception as exc:  # QhullError for degenerate point sets
             raise HatsimInputError(f"fuel map cannot be triangulated ({exc.__class__.__name__})"

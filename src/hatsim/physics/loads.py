@@ -18,7 +18,7 @@ a plus sign; hatsim writes the balance as m a = F_traction - (Q_a + Q_s + Q_r).
 from __future__ import annotations
 
 import numpy as np
-from numba.extending import register_jitable
+from hatsim._jit import register_jitable
 
 KMH_PER_MPS = 3.6
 

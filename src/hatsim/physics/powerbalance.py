@@ -26,7 +26,7 @@ on arrays over a whole route and compiles unchanged into the time-domain kernel.
 from __future__ import annotations
 
 import numpy as np
-from numba.extending import register_jitable
+from hatsim._jit import register_jitable
 
 from hatsim.physics.loads import (aero_drag_force, normal_weight, rolling_coefficient,
                                   rolling_force, slope_force, wheel_tangential_speed)
