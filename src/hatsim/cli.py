@@ -109,6 +109,8 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Also print the KPIs as JSON."),
     figure: bool = typer.Option(True, "--figure/--no-figure", help="Write the figures "
                                 "(PNG) and report.html."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (there is none "
+                               "either when stderr is not a terminal)."),
 ):
     """Run one time-domain simulation from a scenario file.
 
@@ -117,28 +119,35 @@ def run(
     axle_loads.png) and report.html, a self-contained report (KPIs, figures, the scenario,
     the checksums of its files).
     """
-    from hatsim.io.export import dumps, timeseries_writers, write_atomically
-    from hatsim.io.scenario import load_scenario
-    from hatsim.sim import simulate
+    from hatsim.progress import Phases, wanted
 
-    try:
-        sc = load_scenario(scenario)
+    with Phases(2, wanted(quiet)) as phases:
+        phases.start("reading the scenario")
+        from hatsim.io.export import dumps, timeseries_writers, write_atomically
+        from hatsim.io.scenario import load_scenario
+        from hatsim.sim import simulate
+
         try:
-            res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options,
-                           energy=sc.energy)
-        except HatsimInputError as exc:       # what only the whole scenario shows
-            raise HatsimInputError(str(exc), source=str(scenario), field=exc.field) from None
-        writers = timeseries_writers(res.df, res.kpis)
-        if figure:
-            from hatsim.report.figures import timeseries_figure
+            sc = load_scenario(scenario)
+            phases.start("simulating")
+            try:
+                res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options,
+                               energy=sc.energy)
+            except HatsimInputError as exc:       # what only the whole scenario shows
+                raise HatsimInputError(str(exc), source=str(scenario),
+                                       field=exc.field) from None
+            writers = timeseries_writers(res.df, res.kpis)
+            if figure:
+                from hatsim.report.figures import timeseries_figure
+                from hatsim.report.html import report_writers
 
-            from hatsim.report.html import report_writers
-
-            writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p, title=sc.name)
-            writers.update(report_writers(res, title=sc.name, scenario=sc))
-        write_atomically(out, writers)
-    except HatsimInputError as exc:
-        _fail(exc)
+                writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p,
+                                                                        title=sc.name)
+                writers.update(report_writers(res, title=sc.name, scenario=sc))
+            phases.add(len(writers))
+            write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
+        except HatsimInputError as exc:
+            _fail(exc)
     _fail_if_incomplete(res, str(scenario), out)
     _note_fuel_map(res)
     if json_out:
@@ -168,46 +177,57 @@ def compare(
                                        "report.html (the runs side by side)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object keyed by "
                                   "strategy."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (there is none "
+                               "either when stderr is not a terminal)."),
 ):
     """Run several strategies on the scenario's truck and route and tabulate them: fuel and
     CO2, the saving against the conventional truck (after the SOC correction), the e-axle's
     and the battery's energies, trip times."""
-    from hatsim.compare import compare as run_compare
-    from hatsim.compare import text_table
-    from hatsim.io.export import dumps, write_atomically
-    from hatsim.io.scenario import load_scenario
-    from hatsim.strategies import strategy_by_name
+    from hatsim.progress import Phases, wanted
 
-    try:
-        sc = load_scenario(scenario)
-        names = [n.strip() for n in strategies.split(",") if n.strip()]
-        if not names:
-            raise HatsimInputError("--strategies: give at least one strategy name")
-        built = []
-        for n in names:
-            try:
-                # the scenario's own [strategy] keeps its parameters
-                built.append(sc.strategy if n == sc.strategy.name else strategy_by_name(n))
-            except HatsimInputError as exc:
-                raise HatsimInputError(f"--strategies: {exc}") from None
+    with Phases(2, wanted(quiet)) as phases:
+        phases.start("reading the scenario")
+        from hatsim.compare import compare as run_compare
+        from hatsim.compare import text_table
+        from hatsim.io.export import dumps, write_atomically
+        from hatsim.io.scenario import load_scenario
+        from hatsim.strategies import strategy_by_name
+
         try:
-            c = run_compare(sc.truck, sc.route, built, sc.driver, sc.options,
-                            energy=sc.energy)
-        except HatsimInputError as exc:
-            raise HatsimInputError(str(exc), source=str(scenario), field=exc.field) from None
-        table = c.to_dict()
-        if out is not None:
-            from hatsim.report.figures import strategies_figure
-            from hatsim.report.html import report_writers
+            sc = load_scenario(scenario)
+            names = [n.strip() for n in strategies.split(",") if n.strip()]
+            if not names:
+                raise HatsimInputError("--strategies: give at least one strategy name")
+            built = []
+            for n in names:
+                try:
+                    # the scenario's own [strategy] keeps its parameters
+                    built.append(sc.strategy if n == sc.strategy.name
+                                 else strategy_by_name(n))
+                except HatsimInputError as exc:
+                    raise HatsimInputError(f"--strategies: {exc}") from None
+            try:
+                phases.start(f"simulating {', '.join(names)}")
+                c = run_compare(sc.truck, sc.route, built, sc.driver, sc.options,
+                                energy=sc.energy)
+            except HatsimInputError as exc:
+                raise HatsimInputError(str(exc), source=str(scenario),
+                                       field=exc.field) from None
+            table = c.to_dict()
+            if out is not None:
+                from hatsim.report.figures import strategies_figure
+                from hatsim.report.html import report_writers
 
-            write_atomically(out, {
-                "compare.json": lambda p: p.write_text(dumps(table) + "\n"),
-                "compare.csv": lambda p: c.table.to_csv(p, float_format="%.6g"),
-                "compare.png": lambda p: strategies_figure(c.results, p, sc.name),
-                **report_writers(c.results, title=f"{sc.name}: strategies compared",
-                                 scenario=sc, comparison=c.table)})
-    except HatsimInputError as exc:
-        _fail(exc)
+                writers = {
+                    "compare.json": lambda p: p.write_text(dumps(table) + "\n"),
+                    "compare.csv": lambda p: c.table.to_csv(p, float_format="%.6g"),
+                    "compare.png": lambda p: strategies_figure(c.results, p, sc.name),
+                    **report_writers(c.results, title=f"{sc.name}: strategies compared",
+                                     scenario=sc, comparison=c.table)}
+                phases.add(len(writers))
+                write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
+        except HatsimInputError as exc:
+            _fail(exc)
     incomplete = [n for n, r in table.items() if not r["completed"]]
     if incomplete:
         _fail(HatsimInputError(f"the trip did not complete with {', '.join(incomplete)}",
@@ -318,6 +338,61 @@ def route(
         typer.echo(f"wrote {out / 'route.png'} and {out / 'route.json'}")
 
 
+@app.command()
+def presets(
+    json_out: bool = typer.Option(False, "--json", help="Print the ratings as one JSON "
+                                  "object keyed by preset."),
+):
+    """List the truck presets with their main ratings (a scenario names one in [truck]
+    preset)."""
+    from hatsim.vehicle import PRESETS, ratings
+
+    table = {name: ratings(build()) for name, build in PRESETS.items()}
+    if json_out:
+        from hatsim.io.export import dumps
+
+        typer.echo(dumps(table))
+        return
+    typer.echo(presets_text(table))
+
+
+def presets_text(table: dict) -> str:
+    """The presets command's table."""
+    def num(v, fmt="{:.0f}"):
+        return "-" if v is None else fmt.format(v)
+
+    head = ("preset", "mass t", "payload t", "engine kW", "engine N m", "e-axle kW peak/cont",
+            "e-axle N m", "battery")
+    rows = [head]
+    for name, r in table.items():
+        ea = ("-" if r["eaxle_peak_power_kw"] is None else
+              f"{r['eaxle_peak_power_kw']:.0f}/{r['eaxle_continuous_power_kw']:.0f}")
+        batt = ("-" if r["battery_kwh"] is None else
+                f"{r['battery_kwh']:.0f} kWh {r['battery_chemistry'].upper()} "
+                f"{r['battery_voltage_v']:.0f} V")
+        rows.append((name, num(r["mass_kg"] / 1000, "{:.1f}"),
+                     num(r["payload_kg"] / 1000, "{:.1f}"), num(r["engine_peak_power_kw"]),
+                     num(r["engine_peak_torque_nm"]), ea, num(r["eaxle_peak_torque_nm"]), batt))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(head))]
+    return "\n".join("  ".join(c.ljust(w) if i in (0, 7) else c.rjust(w)
+                               for i, (c, w) in enumerate(zip(row, widths))).rstrip()
+                     for row in rows)
+
+
+@app.command()
+def scenario(
+    template: bool = typer.Option(False, "--template", help="Print a commented scenario "
+                                  "template of every field, with defaults and ranges."),
+):
+    """Scenario files: --template prints one with every field (generated from the models;
+    it runs as it is: `hatsim scenario --template > my.toml && hatsim run my.toml`)."""
+    if not template:
+        _fail(HatsimInputError("say what to do: --template (see: hatsim scenario --help)"))
+    from hatsim.io.template import scenario_template
+
+    typer.echo(scenario_template(), nl=False)
+
+
 def route_text(summary: dict) -> str:
     """The route command's table."""
     s = summary
@@ -346,11 +421,11 @@ def main(argv: Optional[list[str]] = None) -> None:
     is one line on stderr and exit status 2, like every other bad input. SIGINT and SIGTERM
     end the command with one line on stderr and exit status 130 or 143, the outputs of
     --out left as they were (:func:`hatsim.io.export.write_atomically`)."""
-    from hatsim.signals import Interrupted, install
+    from hatsim.signals import Interrupted, install, restore
 
     # click's UsageError (typer vendors click in recent versions; BadParameter derives from it)
     usage_error = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
-    install()
+    previous = install()
     try:
         code = app(args=argv, standalone_mode=False)
     except (Interrupted, KeyboardInterrupt) as exc:
@@ -371,6 +446,8 @@ def main(argv: Optional[list[str]] = None) -> None:
     except HatsimInputError as exc:  # pragma: no cover - commands catch their own
         typer.echo(f"hatsim: error: {exc}", err=True)
         sys.exit(2)
+    finally:
+        restore(previous)
     sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -41,10 +41,17 @@ def _raise(signum, frame):
     raise Interrupted(signum)
 
 
-def install() -> None:
-    """Make SIGINT and SIGTERM raise :class:`Interrupted` (the command line does this)."""
-    for s in SIGNALS:
-        signal.signal(s, _raise)
+def install() -> dict:
+    """Make SIGINT and SIGTERM raise :class:`Interrupted` (the command line does this);
+    return the handlers they had, for :func:`restore`."""
+    return {s: signal.signal(s, _raise) for s in SIGNALS}
+
+
+def restore(previous: dict) -> None:
+    """Put back the handlers :func:`install` replaced (``hatsim.cli.main`` called from
+    Python leaves the caller's handlers as they were)."""
+    for s, h in previous.items():
+        signal.signal(s, h)
 
 
 @contextmanager

@@ -66,6 +66,7 @@ def bounded(lo: float | None = None, hi: float | None = None, *, lo_open: bool =
             raise ValueError(f"outside the allowed range {rng}")
         return v
 
+    check.allowed_range = rng       # read by the scenario template (hatsim.io.template)
     return Annotated[float, BeforeValidator(_a_number), AfterValidator(check)]
 
 
@@ -94,7 +95,8 @@ Finite = bounded(None, None)
 class Model(BaseModel):
     """Base of all parameter models: frozen, no unknown fields."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True,
+                              use_attribute_docstrings=True)
 
 
 def _field_error(model: str, loc: str | tuple, value, message: str) -> ValidationError:
@@ -826,6 +828,35 @@ def eu_40t_etrailer(**overrides) -> Truck:
 
 
 PRESETS = {"cob2021": cob2021, "generic_40t": generic_40t, "eu-40t-etrailer": eu_40t_etrailer}
+
+
+def ratings(truck: Truck) -> dict:
+    """A truck's main ratings (``hatsim presets``): masses [kg], the engine's peak power
+    [kW] and torque [N m], the e-axle's peak and continuous power [kW] and peak torque
+    [N m] (None without an enabled e-axle), the battery's energy [kWh], chemistry and
+    voltage [V] (None without one)."""
+    e = truck.engine
+    ea = truck.eaxle
+    b = truck.battery
+    out = {"name": truck.name, "mass_kg": truck.mass_kg,
+           "payload_kg": truck.trailer.payload_kg,
+           "engine_peak_power_kw": None if e is None else
+           max(s * t for s, t in e.full_load) * RPM_TO_RADPS / 1000.0,
+           "engine_peak_torque_nm": None if e is None else max(t for _, t in e.full_load),
+           "eaxle_peak_power_kw": None, "eaxle_continuous_power_kw": None,
+           "eaxle_peak_torque_nm": None,
+           "battery_kwh": None if b is None else b.capacity_kwh,
+           "battery_chemistry": None if b is None else b.chemistry,
+           "battery_voltage_v": None if b is None else b.nominal_voltage_v}
+    if ea.enabled and ea.max_power_w > 0:
+        if ea.motor is not None:
+            r = motor_ratings(ea.motor)
+            peak, cont, torque = r["peak_power_w"], r["continuous_power_w"], r["peak_torque_nm"]
+        else:
+            peak, cont, torque = ea.max_power_w, ea.max_power_w, ea.max_torque_nm
+        out.update(eaxle_peak_power_kw=peak / 1000.0, eaxle_continuous_power_kw=cont / 1000.0,
+                   eaxle_peak_torque_nm=torque)
+    return out
 
 
 def preset(name: str, **overrides) -> Truck:

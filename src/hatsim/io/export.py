@@ -57,7 +57,8 @@ def _remove_created(created: list[Path]) -> None:
             break
 
 
-def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]) -> list[Path]:
+def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]],
+                     on_file: Callable[[str], object] | None = None) -> list[Path]:
     """Write files into ``out_dir`` all-or-nothing.
 
     Every file is written into a hidden temporary folder inside ``out_dir`` (on the same file
@@ -75,6 +76,8 @@ def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]
         Target folder (created if missing).
     writers : dict
         File name -> function that writes that file to the path it is given.
+    on_file : callable, optional
+        Called with each file's name before it is written (a progress bar's phases).
     """
     from hatsim.signals import held
 
@@ -99,6 +102,8 @@ def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]
                                    source=str(out_dir), field="--out") from None
         try:
             for name, write in writers.items():
+                if on_file is not None:
+                    on_file(name)
                 write(tmp / name)
             with held() as got:
                 done = _move_into_place(tmp, out_dir, list(writers), undo=got)
