@@ -15,7 +15,9 @@ from hatsim.cli import main
 from hatsim.io.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+TOMLS = sorted((ROOT / "examples").glob("*.toml"))
+SWEEPS = [p for p in TOMLS if "vary" in tomllib.loads(p.read_text())]
+EXAMPLES = [p for p in TOMLS if p not in SWEEPS]
 
 
 def _skip_if_input_absent(sc: Path) -> None:
@@ -30,6 +32,16 @@ def test_every_example_loads(sc):
     _skip_if_input_absent(sc)
     s = load_scenario(sc)
     assert s.route.length_m > 1000 and s.name
+
+
+@pytest.mark.parametrize("sw", SWEEPS, ids=[p.stem for p in SWEEPS])
+def test_every_example_sweep_resolves(sw):
+    from hatsim.sweeps import load_sweep
+
+    base = tomllib.loads(sw.read_text())["scenario"]
+    _skip_if_input_absent(sw.parent / base)
+    s = load_sweep(sw)
+    assert s.points and set(s.keys) == set(tomllib.loads(sw.read_text())["vary"])
 
 
 def test_the_gpx_example_runs_over_the_pass(tmp_path, capsys):

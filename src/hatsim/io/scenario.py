@@ -63,9 +63,12 @@ class Scenario:
     options: SimOptions
     source: str
     energy: EnergyOptions = None
+    inputs: tuple[Path, ...] = ()
+    """Every file the scenario read: the scenario itself, its route file, a strategy's plan
+    or module file (absolute paths; the report gives their checksums)."""
 
 
-def _route(spec: dict, base: Path, src: str) -> Route:
+def _route(spec: dict, base: Path, src: str, inputs: list | None = None) -> Route:
     spec = dict(spec)
     kind = spec.pop("kind", None if "path" in spec else "paper")
     if kind == "paper":
@@ -91,7 +94,10 @@ def _route(spec: dict, base: Path, src: str) -> Route:
         except TypeError as exc:
             raise HatsimInputError(f"route: {exc}", source=src) from None
     if kind is None or kind in ROUTE_OPTIONS:
-        return _route_file(kind, spec, base, src).route
+        rf = _route_file(kind, spec, base, src)
+        if inputs is not None:
+            inputs.append(Path(rf.path).resolve())
+        return rf.route
     raise HatsimInputError(f"route.kind = {kind!r}: allowed 'paper', "
                            f"{', '.join(repr(k) for k in ROUTE_OPTIONS)} (or give route.path "
                            "alone: the kind follows from its suffix)", source=src)
@@ -224,15 +230,18 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
         raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
         truck = with_overrides(truck, tspec, source=src, prefix="truck")
+    inputs = [path.resolve()] if path.is_file() else []
     rspec = data.get("route", {"kind": "paper"})
     key = ("route", repr(sorted(rspec.items())) if isinstance(rspec, dict) else repr(rspec),
            str(base))
     if cache is not None and key in cache:
-        route = cache[key]
+        route, route_inputs = cache[key]
     else:
-        route = _route(rspec, path.parent, src)
+        route_inputs = []
+        route = _route(rspec, path.parent, src, route_inputs)
         if cache is not None:
-            cache[key] = route
+            cache[key] = (route, route_inputs)
+    inputs += route_inputs
     dspec = dict(data.get("driver", {}))
     if "cruise_speed_kmh" in dspec and "cruise_speed_mps" in dspec:
         raise HatsimInputError("driver: give cruise_speed_kmh or cruise_speed_mps, not both",
@@ -258,18 +267,22 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
     sname = sspec.get("name", "none")
     if "module" in sspec:
         load_strategy_module(sspec["module"], path.parent, src)
+        if sspec["module"].endswith(".py"):
+            inputs.append((path.parent / sspec["module"]).resolve())
     if "path" in sparams:
         if not isinstance(sparams["path"], str):
             raise HatsimInputError(f"strategy.path = {sparams['path']!r} must be a file name "
                                    "(a string)", source=src)
         sparams["path"] = str((path.parent / sparams["path"]).resolve())
+        inputs.append(Path(sparams["path"]))
     try:
         strategy = strategy_by_name(sname, **sparams)
     except HatsimInputError as exc:
         where = "strategy.name" if exc.field == "strategy" else f"strategy.{exc.field}"
         raise HatsimInputError(f"{where}: {exc}", source=src) from None
     return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
-                    strategy=strategy, options=options, source=src, energy=energy)
+                    strategy=strategy, options=options, source=src, energy=energy,
+                    inputs=tuple(inputs))
 
 
 def load_strategy_module(spec, base: Path, src: str) -> None:
