@@ -6,6 +6,9 @@ load), the brake energy by speed band with the reference-loading ``.vmod``, and 
 VECTO 3.0.1's release notes with that version's own ``.vsum`` (notes §7.3). The tables are
 written into the doc between its ``<!-- BEGIN name -->`` / ``<!-- END name -->`` markers, the
 figure to ``docs/img/vecto_rd_reference.png`` (speed, gear and engine power against distance).
+The table of missions run adds VECTO's Construction cycle (stop-and-go; no VECTO results for
+it here) at the three loadings, run as Regional Delivery (the only other mission of the
+truck's segment), with FC, time and gear use.
 
     .venv/bin/python scripts/vecto_validation.py [--shared ../shared/data/vecto]
 """
@@ -130,6 +133,36 @@ def bridge_table(runs, zk, vs) -> str:
         f"{runs[ref]['e_brake_kwh']:.2f} ({_pct(runs[ref]['e_brake_kwh'], e22)}) |"])
 
 
+GEAR_BANDS = ((1, 6), (7, 9), (10, 11), (12, 12))
+
+
+def missions_table(runs_by_cycle) -> str:
+    """FC, time, shifts and gear use per cycle and loading. Gear use: the share of the time
+    moving in gear (clutch closed or slipping, not in a shift) in each band of gears, and the
+    time the clutch slips outside launches (at 3 m/s and above)."""
+    head = ("| cycle | loading | FC-Map [g/km] | time [s] | mean speed [km/h] | shifts | "
+            + " | ".join(f"gears {a}-{b}" if a != b else f"gear {a}" for a, b in GEAR_BANDS)
+            + " | clutch slipping at >= 3 m/s [s] |")
+    lines = [head, "| " + " | ".join(["---"] * (7 + len(GEAR_BANDS))) + " |"]
+    for cycle, runs in runs_by_cycle.items():
+        for ld in LOADINGS:
+            res, k, _ = runs[ld]
+            df = res.df
+            gear = df["gear"].to_numpy()
+            dt = df["dt_s"].to_numpy()
+            v = df["speed_mps"].to_numpy()
+            v0 = np.concatenate([[0.0], v[:-1]])
+            engaged = gear > 0
+            t_eng = dt[engaged].sum()
+            shares = [100 * dt[engaged & (gear >= a) & (gear <= b)].sum() / t_eng
+                      for a, b in GEAR_BANDS]
+            slip = dt[(df["clutch"].to_numpy() == 1) & (v0 >= 3.0) & (v >= 3.0)].sum()
+            lines.append(f"| {cycle} | {ld} | {k['fc_map_g_per_km']:.1f} | {k['time_s']:.0f} | "
+                         f"{k['mean_speed_kmh']:.2f} | {k['gear_shifts']} | "
+                         + " | ".join(f"{x:.1f} %" for x in shares) + f" | {slip:.1f} |")
+    return "\n".join(lines)
+
+
 def write_blocks(doc: Path, blocks: dict[str, str]) -> None:
     text = doc.read_text(encoding="utf-8")
     for name, body in blocks.items():
@@ -164,7 +197,12 @@ def main() -> None:
     blocks = {"vsum": vsum_table({ld: r[1] for ld, r in runs.items()}, vs),
               "no-pt1": no_pt1_table(static, vs), "bands": band_table(df, vm),
               "v301": v301_table(zk, zk_in),
-              "bridge": bridge_table({ld: r[1] for ld, r in runs.items()}, zk, vs)}
+              "bridge": bridge_table({ld: r[1] for ld, r in runs.items()}, zk, vs),
+              "missions": missions_table({
+                  "Regional Delivery": runs,
+                  "Construction (as RegionalDelivery)": {
+                      ld: run_vecto(job, v / "cycles" / "Construction.vdri", ld,
+                                    mission="RegionalDelivery") for ld in LOADINGS}})}
     for name, body in blocks.items():
         print(f"[{name}]\n{body}\n")
     write_blocks(DOC, blocks)

@@ -255,6 +255,7 @@ STATE: dict[str, tuple[Field, ...]] = {
     "gearbox": (
         F("gear", "-", "gear engaged or being shifted from (0-based)", "i8"),
         F("clutch", "-", "0 open, 1 slipping, 2 closed", "i8"),
+        F("launch", "-", "1: the clutch slips in a launch from rest (until it locks)", "i8"),
         F("shift_left_s", "s", "time left of the traction interruption"),
         F("shift_target", "-", "gear being shifted into (0-based)", "i8"),
         F("shift_frac", "-", "share of the interruption left that this step takes"),

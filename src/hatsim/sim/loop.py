@@ -63,6 +63,7 @@ def init_state(p, tb, st):
     if g.gear < 0:
         g.gear = 0
     g.clutch = 0
+    g.launch = 0
     g.shift_left_s = 0.0
     g.shift_target = g.gear
     g.shift_frac = 0.0

@@ -179,14 +179,14 @@ def lands_in_gear(p, gb, en, g, v_t2_end, f_dem, t_ret_out, t_ret_in, e_land):
 
 @njit(cache=True)
 def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
-                allow_normal, dv_shift, e_land):
+                allow_normal, dv_shift, e_land, v_t2_land, v_t2_hold, w_floor):
     """Shift decision (VECTO-style polygons, gear skipping, early upshift with torque reserve).
 
     Returns the gear to be in (0-based). ``v_t2`` is the drive wheels' speed the rules see
     (the speed now); ``v_t2_stall`` the one the stall (below idle) check sees (the step's
     predicted mid-speed, so a truck pulling away is not shifted down before it moves).
-    ``allow_normal`` False allows only emergency shifts (engine below idle or above the
-    upper limit). ``dv_shift`` (<= 0) is what the drive wheels' speed ``v_t2`` loses by the
+    ``allow_normal`` False allows only emergency shifts (gearbox input below ``w_floor`` or
+    the engine above its upper limit). ``dv_shift`` (<= 0) is what the drive wheels' speed ``v_t2`` loses by the
     end of the traction interruption: the resistances' deceleration times the interruption,
     and the wheels' slip, gone while the clutch is open (the clutch closes at the vehicle's
     speed). An upshift must land the new gear, at that lower speed, outside the zone where
@@ -194,6 +194,17 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
     predicts; otherwise a truck crawling up a steep grade shifts up, loses its speed in
     neutral and shifts down again. ``e_land`` [m/s]: the speed the driver will want back
     after the landing.
+
+    The clutch must stay locked in a gear outside a launch: a gear whose input is below the
+    clutch-slip speed slips its clutch (:func:`hatsim.sim.solve.solve`), and the truck would
+    crawl in it. ``w_floor`` [rad/s] is the lowest input speed a gear may run at (the idle
+    speed, or the clutch-slip speed where the clutch must not slip): below it at
+    ``v_t2_stall`` the gearbox shifts down at once, into the highest gear at or above it at
+    ``v_t2_land`` (the drive wheels' speed at the end of the interruption). An upshift (normal
+    or early) is taken only into a gear whose input at ``v_t2_hold`` (the speed after the
+    minimum time between shift starts, at the commanded deceleration while the driver slows
+    down) is at or above the clutch-slip speed: no upshift while braking into a gear the
+    braking takes below it.
     """
     ratios = gb.ratios
     w_up_t = gb.up_speed_radps
@@ -205,13 +216,16 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
     ia = p.gearbox.axle_ratio
     w_idle = p.engine.idle_speed_radps
     w_emerg = p.gearbox.emergency_upshift_radps
+    w_slip = p.gearbox.clutch_slip_speed_radps
+    w_hold_ax = v_t2_hold / r2 * ia
     w_wheel_ax = v_t2 / r2 * ia
     w_in = w_wheel_ax * ratios[gear]
-    # emergency: below idle (at the speed ``v_t2_stall``), or above the upper limit
+    # emergency: below the floor (at the speed ``v_t2_stall``), or above the upper limit
     w_stall_ax = v_t2_stall / r2 * ia
-    if w_stall_ax * ratios[gear] < w_idle and gear > 0:
+    if w_stall_ax * ratios[gear] < w_floor and gear > 0:
+        w_land_ax = min(v_t2_stall, v_t2_land) / r2 * ia
         g = gear - 1
-        while g > 0 and w_stall_ax * ratios[g] < w_idle:
+        while g > 0 and w_land_ax * ratios[g] < w_floor:
             g -= 1
         return g
     if w_in >= w_emerg and gear < ng - 1:
@@ -242,7 +256,7 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
         w = w_wheel_ax * ratios[g]
         if g != gear:
             t, _ = tractor_engine_side(p, gb, f2_req, v_t2, g, t_ret_out, t_ret_in)
-        if above_line(w, t, w_up_t, w_up_T) and (
+        if above_line(w, t, w_up_t, w_up_T) and w_hold_ax * ratios[g + 1] >= w_slip and (
                 dv_shift >= 0.0 or lands_in_gear(p, gb, en, g + 1, v_t2 + dv_shift, f2_req,
                                                  t_ret_out, t_ret_in, e_land)):
             g += 1
@@ -254,7 +268,7 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
     if g < ng - 1:
         gn = g + 1
         w = w_wheel_ax * ratios[gn]
-        if w >= w_idle * 1.0:
+        if w >= w_idle and w_hold_ax * ratios[gn] >= w_slip:
             t, _ = tractor_engine_side(p, gb, f2_req, v_t2, gn, t_ret_out, t_ret_in)
             t_e = t + p.engine.aux_power_w / max(w, 1.0)
             t_full = curve_torque(w, en.full_load_speed_radps, en.full_load_torque_nm)
@@ -320,18 +334,35 @@ def decide(p, tb, st, sv, t_ret_in):
     allow = (t - g.last_shift_s) >= p.gearbox.min_shift_interval_s and t >= g.next_check_s
     if allow:
         g.next_check_s = t + p.gearbox.shift_check_interval_s
-    if (not in_shift) and v > 1.0 and (g.clutch == 2 or (g.clutch == 1 and a_cmd <= 0.0)):
+    # the rules run with the clutch closed, and with it slipping except in a launch from rest
+    # that the driver drives on (the launch gear is held until the clutch locks); a clutch
+    # that slips outside a launch must not block the downshift out of its gear
+    if (not in_shift) and v > 1.0 and (g.clutch == 2 or (
+            g.clutch == 1 and (a_cmd <= 0.0 or g.launch == 0))):
         # an upshift is judged where it lands: at the speed left after the interruption,
         # and (driving) with what the driver asks for to regain it by the time the
         # downshift rule can first act (the minimum time between shift starts)
-        dv_roll = min((f3 - f_res) / m_in, 0.0) * p.gearbox.interruption_s
+        t_int = p.gearbox.interruption_s
+        dv_roll = min((f3 - f_res) / m_in, 0.0) * t_int
         e_land = -dv_roll if (mode == MODE_DRIVE and not st.driver.latched) else 0.0
         # the controller sees the drive wheels' mid-step speed at the acceleration the
         # truck has (a_est), not at the commanded one; the stall check keeps the commanded
         # mid-speed
         v_t2_now = wheel_tangential_speed(max(v + 0.5 * a_est * dt, 0.0), e2)
+        # where the clutch must not slip (outside a launch, above the speed at which braking
+        # opens it) a gear's input may not fall below the clutch-slip speed; it is judged at
+        # the speed left after the interruption (braking on through it) and, for an
+        # upshift, after the minimum time between shift starts at the commanded deceleration
+        dv_wheel = min(v - v_t2_now, 0.0)
+        a_dec = min(a_cmd, 0.0)
+        dv_land = min(dv_roll, a_dec * t_int) + dv_wheel
+        dv_hold = min(dv_land, a_dec * p.gearbox.min_shift_interval_s + dv_wheel)
+        w_floor = p.engine.idle_speed_radps
+        if g.launch == 0 and v >= p.driver.stop_clutch_speed_mps:
+            w_floor = p.gearbox.clutch_slip_speed_radps
         g_new = choose_gear(p, gb, en, f2_req, v_t2_now, v_t2, g.gear, t_ret_out, t_ret_in,
-                            allow, dv_roll + min(v - v_t2_now, 0.0), e_land)
+                            allow, dv_roll + dv_wheel, e_land, max(v_t2_now + dv_land, 0.0),
+                            max(v_t2_now + dv_hold, 0.0), w_floor)
         if g_new != g.gear:
             g.shift_target = g_new
             g.shift_left_s = p.gearbox.interruption_s
@@ -347,6 +378,7 @@ def decide(p, tb, st, sv, t_ret_in):
             f_need = m_in * min(sv.accel_max_mps2, 0.6) + f_res
             g.gear = launch_gear(p, gb, en, f_need, t_ret_out, t_ret_in)
         g.clutch = 1
+        g.launch = 1
     sv.drive_wheel_speed_mps = v_t2
     sv.tractor_demand_n = f2_req
     sv.accel_est_mps2 = a_est
