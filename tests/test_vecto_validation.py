@@ -61,7 +61,7 @@ def test_grade_energy_near_zero_and_brake_energy_bounded(runs, loading):
     # the cycle starts and ends at the same height: Egrad is ~0 in both (VECTO 0.02-0.09 kWh)
     k, row = runs[loading]
     assert abs(k["e_grad_kwh"] - abs(float(row["Egrad [kWh]"]))) < 0.15
-    # braking: within 12 % (measured +8.1 / +5.6 / +7.6 %). hatsim follows VECTO 3.0.1's
+    # braking: within 12 % (measured +7.5 / +5.4 / +7.5 %). hatsim follows VECTO 3.0.1's
     # driver; its brakes and retarder together land within 1 % of 3.0.1's
     # (test_vecto_301_validation.py). The stored results are VECTO 2.2's, which coasts
     # through every target drop of up to 5 km/h. The issue's 5 % is met at no loading; see

@@ -90,12 +90,28 @@ def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_don
 
 
 @inline
+def envelope_cut(v, dt, s0, s1, e0, e1, vt):
+    """The step's length [s] cut to end just past where speed v [m/s], held over the step
+    from s0 to s1 [m], crosses an envelope that is e0 at s0 and e1 at s1 (linear between; only an
+    envelope below the target binds); dt unchanged where it does not cross, and never cut
+    below a tenth of itself."""
+    if v > e0 + 1e-3 or v <= e1 + 1e-3 or e1 >= vt - 1e-6 or e0 <= e1:
+        return dt
+    # just past the crossing, where the latches' 1e-3 m/s margin is passed
+    s_x = s0 + min((e0 - v + 2e-3) / (e0 - e1), 1.0) * (s1 - s0)
+    return min(dt, max((s_x - s0) / v, 0.1 * dt))
+
+
+@inline
 def arrive_at_stop(road, st, sv):
-    """At a stop sample, at rest: start standing there for its time."""
+    """At a stop sample, at rest: start standing there for its time (a landing that ends a
+    round-off short of the stop's sample counts as there)."""
     i = sv.seg
     sg = road.distance_m
     d = st.driver
     s = st.vehicle.distance_m
+    if i + 1 < sg.size and s >= sg[i + 1] - 1e-6 and road.stop_s[i + 1] > 0:
+        i = i + 1
     if road.stop_s[i] > 0 and i > d.stop_done and s >= sg[i] - 1e-6 \
             and st.vehicle.speed_mps < 0.05:
         d.stand_left_s = road.stop_s[i]
@@ -158,6 +174,21 @@ def demand(p, dtab, road, st, sv):
     elif d.braking and (e_b >= vt - 1e-6 or v <= 0.0):
         d.braking = False
     want_brake = d.braking
+    # the step ends where the truck would cross an envelope it has not yet crossed, so that
+    # coasting or braking starts at the crossing and not up to a step after it (how late
+    # would otherwise grow with the step length)
+    if v > 0.0 and not want_brake:
+        s1 = min(s + v * dt, s_end)
+        i1 = seg_index(s1, sg)
+        dt = envelope_cut(v, dt, s, s1, e_b, envelope_at(
+            s1, i1, sg, road.brake_envelope_mps, vt_env, stop_g, d0_v, d0_d,
+            dp.lookahead_decel_mps2, True, d.stop_done), vt)
+        if (not d.latched) and dp.lookahead > 0 and v >= dp.lookahead_min_speed_mps:
+            e_c0 = envelope_at(s, i, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
+                               dp.lookahead_decel_mps2, False, d.stop_done)
+            dt = envelope_cut(v, dt, s, s1, e_c0, envelope_at(
+                s1, i1, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
+                dp.lookahead_decel_mps2, False, d.stop_done), vt)
     v_ref = min(vt, e_b)
     if d.latched:
         v_ref = min(v_ref, d.latch_v_mps)
@@ -180,7 +211,11 @@ def demand(p, dtab, road, st, sv):
         d.integral_m = 0.0
     else:
         err = v_ref - v
-        a_cmd = dp.kp_per_s * err + dp.ki_per_s2 * d.integral_m
+        # the proportional gain acts over the step: a gain above 1/dt would command more than
+        # reaches the target within the step (overshoot; beyond 2/dt the speed oscillates
+        # ever wider), so the command is at most the one that lands on the target at its end
+        kp = min(dp.kp_per_s, 1.0 / dt)
+        a_cmd = kp * err + dp.ki_per_s2 * d.integral_m
         if v < 0.5 and v_ref > 0.5:
             a_cmd = a_hi         # drive-off: full acceleration, integrator frozen
         elif a_cmd > a_hi:
@@ -189,12 +224,22 @@ def demand(p, dtab, road, st, sv):
             a_cmd = a_lo
         else:
             d.integral_m += err * dt
-    # final approach to a stop: land on it
+    # final approach to a stop: land on it. The stop is the first one not yet served at or
+    # ahead of the truck within the step's reach (or the next sample's): a step may span
+    # several samples of a finely sampled route, and a stop it stepped over would be lost
     j_stop = -1
-    if i + 1 < sg.size and stop_g[i + 1] > 0 and i + 1 > d.stop_done:
-        j_stop = i + 1
-    elif stop_g[i] > 0 and i > d.stop_done and s < sg[i] + 1e-9:
+    if stop_g[i] > 0 and i > d.stop_done and s < sg[i] + 1e-9:
         j_stop = i
+    else:
+        reach = s + max(v * dt, 2.0) + 1e-9
+        j = i + 1
+        while j < sg.size:
+            if stop_g[j] > 0 and j > d.stop_done:
+                j_stop = j
+                break
+            if sg[j] > reach:
+                break
+            j += 1
     if j_stop >= 0 and v > 0.0:
         d_rem = sg[j_stop] - s
         if d_rem <= v * dt + 1e-9 or (d_rem < 2.0 and v < 1.0):
@@ -202,6 +247,7 @@ def demand(p, dtab, road, st, sv):
             a_cmd = -v * v / (2.0 * max(d_rem, 1e-6))
             dt = 2.0 * max(d_rem, 1e-6) / v
             mode = MODE_BRAKE
+            want_brake = True             # the brakes land it, in a shift's interruption too
     if s_end - s <= v * dt and j_stop < 0 and v > 0:
         dt = max((s_end - s) / v, 1e-4)
         st.vehicle.at_end = True
