@@ -132,10 +132,12 @@ class Tyres(Model):
 class Aero(Model):
     """Aerodynamic drag, Eqs. 2-3."""
 
-    cd: bounded(0, 3, lo_open=True) = 0.9
-    frontal_area_m2: bounded(0, 30, lo_open=True) = 10.0
+    cd: bounded(0.1, 2) = 0.9
+    """Drag coefficient [-]: 0.4-1.0 for tractor-semitrailers."""
+    frontal_area_m2: bounded(2, 20) = 10.0
+    """Frontal area [m^2]: about 10 m^2 for a 4 m high, 2.55 m wide truck."""
     air_density_kg_m3: bounded(0.5, 1.6) = 1.225
-    cda_table: list[tuple[NonNegative, Positive]] | None = None
+    cda_table: list[tuple[NonNegative, bounded(0.2, 40)]] | None = None
     """Optional effective CdA against vehicle speed, [(speed_mps, cda_m2), ...], as VECTO's
     cross-wind correction produces; linear in speed, constant outside. Overrides cd * A."""
     centre_of_pressure_height_m: bounded(0, 6) = 2.0
@@ -153,7 +155,8 @@ class Aero(Model):
 class Tractor(Model):
     """The tractor unit (axle 1 steer, axle 2 drive). Geometry measured from the front axle."""
 
-    mass_kg: bounded(0, 40000, lo_open=True) = 15000.0
+    mass_kg: bounded(1000, 40000) = 15000.0
+    """Tractor mass [kg]: from a light 4x2 tractor's 5-6 t down to 1 t, up to 40 t."""
     wheelbase_m: bounded(1.5, 8) = 3.8
     cog_from_front_axle_m: bounded(0, 8) = 1.4
     cog_height_m: bounded(0.3, 3) = 1.0
@@ -173,8 +176,9 @@ class Tractor(Model):
 class Trailer(Model):
     """The semitrailer (axle group 3, carrying the e-axle). Geometry measured from the kingpin."""
 
-    mass_kg: bounded(0, 60000, lo_open=True) = 25000.0
-    """Mass of the trailer including its payload [kg] (see ``payload_kg``)."""
+    mass_kg: bounded(1000, 60000) = 25000.0
+    """Mass of the trailer including its payload [kg] (see ``payload_kg``): an empty
+    semitrailer weighs 5-8 t; 1 t is the lightest accepted."""
     payload_kg: bounded(0, 40000) = 0.0
     """Share of ``mass_kg`` that is payload [kg]; only reported, never added again."""
     axles: bounded_int(1, 4) = 3
@@ -272,9 +276,10 @@ class Engine(Model):
     idle_speed_rpm: bounded(300, 1200) = 560.0
     max_speed_rpm: bounded(1000, 4000) = 2100.0
     inertia_kgm2: bounded(0, 20) = 5.15
-    full_load: list[tuple[NonNegative, NonNegative]]
-    """[(speed_rpm, torque_nm), ...] full-load curve."""
-    drag: list[tuple[NonNegative, Finite]]
+    full_load: list[tuple[bounded(0, 6000), bounded(0, 10000)]]
+    """[(speed_rpm, torque_nm), ...] full-load curve; the largest truck engines give about
+    3 500 N m, 10 000 N m is the most accepted."""
+    drag: list[tuple[bounded(0, 6000), bounded(-3000, 0)]]
     """[(speed_rpm, torque_nm), ...] drag (motoring) curve, torques <= 0."""
     fuel_map: list[tuple[NonNegative, Finite, NonNegative]] | None = None
     """[(speed_rpm, torque_nm, fuel_g_per_h), ...] scattered points as in a VECTO .vmap."""
@@ -584,6 +589,22 @@ class Truck(Model):
     gravity_mps2: bounded(9.0, 10.0) = G_MPS2
     rotating_mass_kg: bounded(0, 5000) | None = None
     """Reduced mass of the wheels [kg]; None computes sum(n I)/r^2 from the tyres."""
+
+    @model_validator(mode="after")
+    def _speed_range_covers_the_gear_steps(self):
+        # every road speed up to the top gear's must have a gear in which the engine turns
+        # between idle and its maximum: max / idle must exceed each step between two gears
+        if self.engine is None or len(self.driveline.gears) < 2:
+            return self
+        r = [g.ratio for g in self.driveline.gears]
+        step = max(a / b for a, b in zip(r, r[1:]))
+        e = self.engine
+        if e.max_speed_rpm < step * e.idle_speed_rpm:
+            raise _field_error("Truck", ("engine", "max_speed_rpm"), e.max_speed_rpm,
+                               f"outside the allowed range [{step * e.idle_speed_rpm:.6g}, 4000] rpm: with "
+                               f"idle at {e.idle_speed_rpm:g} rpm no gear keeps the engine "
+                               f"within its speeds between two gears {step:.3g} apart")
+        return self
 
     @property
     def mass_kg(self) -> float:

@@ -10,6 +10,7 @@ declare is an error, not a silent zero.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -200,8 +201,23 @@ def _eaxle(truck):
     return params, motor_tables_of(ea.motor)._asdict()
 
 
-def _driver(driver):
-    return {"kp_per_s": driver.kp_per_s, "ki_per_s2": driver.ki_per_s2,
+TOP_SPEED_MARGIN = 0.01
+"""The targets stay this share below the engine's maximum speed in the top gear [-]: the
+speed controller's regulation about its target (and the drive tyres' slip) stay within it."""
+
+
+def top_speed_mps(truck: Truck) -> float:
+    """The highest speed the driver aims at [m/s]: the engine's maximum speed in the top gear,
+    at the drive wheels' rolling radius, less :data:`TOP_SPEED_MARGIN`."""
+    eng, dl = truck.engine, truck.driveline
+    w_max = eng.max_speed_rpm * RPM_TO_RADPS
+    return ((1.0 - TOP_SPEED_MARGIN) * w_max * truck.tyres_drive.rolling_radius_m
+            / (dl.axle_ratio * dl.gears[-1].ratio))
+
+
+def _driver(driver, top_mps=math.inf):
+    return {"top_speed_mps": min(top_mps, 1e6),
+            "kp_per_s": driver.kp_per_s, "ki_per_s2": driver.ki_per_s2,
             "lookahead": 1 if driver.lookahead_coasting else 0,
             "lookahead_decel_mps2": driver.lookahead_decel_mps2,
             "lookahead_min_speed_mps": driver.lookahead_min_speed_mps,
@@ -239,8 +255,8 @@ def brake_distance_table(accel_table, v_max=70.0, dv=0.05):
     return v, d
 
 
-def _road_and_driver(route: Route, driver: Driver):
-    vt, stop = route_targets(route, driver.cruise_speed_mps)
+def _road_and_driver(route: Route, driver: Driver, top_mps=math.inf):
+    vt, stop = route_targets(route, min(driver.cruise_speed_mps, top_mps))
     if not np.any(vt >= MIN_TARGET_SPEED_MPS):
         raise HatsimInputError(f"the target speed (the driver's cruise speed "
                                f"{driver.cruise_speed_mps * 3.6:g} km/h and the route's speed "
@@ -252,7 +268,8 @@ def _road_and_driver(route: Route, driver: Driver):
     # the look-ahead plans for a lower target plus the overspeed the driver may keep where the
     # road falls at that point (VECTO's LookAhead, notes §3.3 step 2)
     downhill = (route.grade < 0) & (vt > driver.overspeed_min_speed_mps) & (stop <= 0)
-    vt_env = np.ascontiguousarray(vt + np.where(downhill, driver.overspeed_mps, 0.0))
+    vt_env = np.ascontiguousarray(np.minimum(vt + np.where(downhill, driver.overspeed_mps, 0.0),
+                                             np.maximum(vt, top_mps)))
     sg = np.ascontiguousarray(route.distance_m, float)
     eb, ec, bind = brake_envelope(sg, vt_env, stop, d0_v, d0_d, driver.lookahead_decel_mps2)
     road = {"distance_m": sg, "elevation_m": route.elevation_m, "grade": route.grade,
@@ -348,8 +365,11 @@ def loop_inputs(truck: Truck, route: Route, driver: Driver, options: SimOptions,
     flags, or None for a strategy that gives no force; ``soc_start``: the battery's SOC at
     the start, default its ``soc_initial``)."""
     params, tabs = _powertrain_groups(truck, options, soc_start)
-    road, drv, t_end_max = _road_and_driver(route, driver)
-    params["driver"] = _driver(driver)
+    # no target above the truck's top speed: the driver cannot ask for what the engine's
+    # maximum speed does not allow in the top gear
+    top = top_speed_mps(truck)
+    road, drv, t_end_max = _road_and_driver(route, driver, top)
+    params["driver"] = _driver(driver, top)
     params["strategy"] = _strategy_flags(strategy)
     params["sim"] = {"dt_max_s": options.dt_max_s, "ds_max_m": options.ds_max_m,
                      "t_end_max_s": t_end_max}

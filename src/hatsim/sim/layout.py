@@ -143,6 +143,8 @@ PARAMS: dict[str, tuple[Field, ...]] = {
         F("overspeed_brake", "-", "1: brake back to the target where no overspeed is "
           "allowed, 0: coast back", "i8"),
         F("stop_clutch_speed_mps", "m/s", "below this speed braking opens the clutch"),
+        F("top_speed_mps", "m/s", "the truck's top speed: the engine's maximum speed in the "
+          "top gear; no target or overspeed above it"),
     ),
     "battery": (
         F("on", "-", "1: the e-axle draws from the battery, 0: from an unlimited store", "i8"),

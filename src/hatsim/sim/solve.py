@@ -157,6 +157,14 @@ def solve(p, tb, st, sv, t_ret_in):
         # spin-up to the drive wheels' new slip (inside the solve, a function of the force).
         # The curve is read at the acceleration the step ends up with: the command, or what
         # the limit leaves (re-read until it settles)
+        # the engine's maximum speed: the step may end at most there in this gear (its
+        # full load ends there); what the command asks beyond is not given
+        v_gov = p.engine.max_speed_radps / kr * (1.0 - e2)
+        if not slipping and a_cmd > 0.0 and v + a_cmd * dt > v_gov:
+            a_gov = max((v_gov - v) / dt, 0.0)
+            f2_req -= m_in * (a_cmd - a_gov)
+            a_cmd = a_gov
+            a_est = min(a_est, a_gov)
         f_e = p.axles.slip_stiffness2 * max(n2, 1.0)
         f2_adh = p.axles.mu2 * n2
         t_in_req, t_ax_req = tractor_engine_side(p, gb, f2_req, v_t2, gear, t_ret_out,
@@ -207,6 +215,8 @@ def solve(p, tb, st, sv, t_ret_in):
                 break                      # read where it was read: settled
             w_chk_prev = w_chk
             t_f = curve_torque(w_chk, fl_w, fl_t)
+            if w_chk > p.engine.max_speed_radps:
+                t_f = 0.0                  # the full-load curve ends at the maximum speed
             if p.engine.pt1 > 0:
                 t_f = dynamic_full_load_torque(t_f, w_chk, st.engine.power_prev_w,
                                                st.engine.dt_prev_s, en.pt1_speed_radps,

@@ -193,7 +193,7 @@ def demand(p, dtab, road, st, sv):
     if d.latched:
         v_ref = min(v_ref, d.latch_v_mps)
     overspeed_ok = sv.grade < 0.0 and vt > dp.overspeed_min_speed_mps
-    v_upper = vt + (dp.overspeed_mps if overspeed_ok else 0.0)
+    v_upper = min(vt + (dp.overspeed_mps if overspeed_ok else 0.0), max(dp.top_speed_mps, vt))
     # acceleration command
     if want_brake:
         mode = MODE_BRAKE
