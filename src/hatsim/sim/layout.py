@@ -143,6 +143,8 @@ PARAMS: dict[str, tuple[Field, ...]] = {
         F("overspeed_brake", "-", "1: brake back to the target where no overspeed is "
           "allowed, 0: coast back", "i8"),
         F("stop_clutch_speed_mps", "m/s", "below this speed braking opens the clutch"),
+        F("top_speed_mps", "m/s", "the truck's top speed: the engine's maximum speed in the "
+          "top gear; no target or overspeed above it"),
     ),
     "battery": (
         F("on", "-", "1: the e-axle draws from the battery, 0: from an unlimited store", "i8"),
@@ -255,6 +257,7 @@ STATE: dict[str, tuple[Field, ...]] = {
     "gearbox": (
         F("gear", "-", "gear engaged or being shifted from (0-based)", "i8"),
         F("clutch", "-", "0 open, 1 slipping, 2 closed", "i8"),
+        F("launch", "-", "1: the clutch slips in a launch from rest (until it locks)", "i8"),
         F("shift_left_s", "s", "time left of the traction interruption"),
         F("shift_target", "-", "gear being shifted into (0-based)", "i8"),
         F("shift_frac", "-", "share of the interruption left that this step takes"),
