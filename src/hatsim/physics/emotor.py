@@ -330,6 +330,18 @@ def electric_power(coeffs, torque_nm, omega):
 
 
 @register_jitable
+def _torque_quadratic(coeffs, omega):
+    """The loss model at a fixed speed as a quadratic in |T| (:func:`loss_power`):
+    P_loss = a T^2 + b |T| + c with a = k2 r^2, b = k1 r, c = k0 + k3 |omega| + k4 omega^2,
+    r = max(1, |omega| / omega_fw). Returns (sign of omega, |omega|, a, b, c)."""
+    sign = 1.0 if omega >= 0.0 else -1.0
+    w = abs(omega)
+    r = max(1.0, np.true_divide(w, coeffs[L_FW_SPEED_RADPS]))
+    return (sign, w, coeffs[L_K2] * r * r, coeffs[L_K1] * r,
+            coeffs[L_K0] + (coeffs[L_K3] + coeffs[L_K4] * w) * w)
+
+
+@register_jitable
 def regeneration_limit(coeffs, omega):
     """The most negative DC power any torque gives at a speed, and that torque.
 
@@ -352,18 +364,8 @@ def regeneration_limit(coeffs, omega):
     (float, float)
         T* [N m] (<= 0 for omega >= 0) and P_el(T*) [W].
     """
-    k0 = coeffs[L_K0]
-    k1 = coeffs[L_K1]
-    k2 = coeffs[L_K2]
-    k3 = coeffs[L_K3]
-    k4 = coeffs[L_K4]
-    w_fw = coeffs[L_FW_SPEED_RADPS]
-    sign = 1.0 if omega >= 0.0 else -1.0
-    w = abs(omega)
-    r = max(1.0, np.true_divide(w, w_fw))
-    a = k2 * r * r
-    bb = w - k1 * r
-    c = k0 + (k3 + k4 * w) * w
+    sign, w, a, b, c = _torque_quadratic(coeffs, omega)
+    bb = w - b
     t = 0.0
     p = c
     if bb > 0.0:
@@ -409,18 +411,8 @@ def torque_from_electric_power(coeffs, p_el_w, omega):
         T [N m]; ``electric_power(coeffs, T, omega) == p_el_w`` where that power is
         reachable.
     """
-    k0 = coeffs[L_K0]
-    k1 = coeffs[L_K1]
-    k2 = coeffs[L_K2]
-    k3 = coeffs[L_K3]
-    k4 = coeffs[L_K4]
-    w_fw = coeffs[L_FW_SPEED_RADPS]
-    sign = 1.0 if omega >= 0.0 else -1.0
-    w = abs(omega)
-    r = max(1.0, np.true_divide(w, w_fw))
-    a = k2 * r * r
-    b = k1 * r
-    q = p_el_w - (k0 + (k3 + k4 * w) * w)
+    sign, w, a, b, c = _torque_quadratic(coeffs, omega)
+    q = p_el_w - c
     t = 0.0
     if q >= 0.0:
         bm = w + b
