@@ -361,9 +361,8 @@ def hybrid_fuel_kpis(df, truck, k: dict, fuel: FuelSpec = DIESEL, energy=None) -
     out = {"energy_mode": mode}
     if mode == "plug_in":
         e_net = max(k["battery_net_kwh"], 0.0)
-        eta = 1.0 if energy is None else energy.charger_efficiency
         eta_batt = battery_charging_efficiency(truck.battery)
-        grid = e_net / (eta * eta_batt)
+        grid = e_net / (energy.charger_efficiency * eta_batt)
         out.update({"grid_energy_kwh": grid, "battery_charging_efficiency": eta_batt,
                     "grid_cost": grid * energy.grid_price_per_kwh,
                     "grid_co2_kg": grid * energy.grid_co2_g_per_kwh / 1000.0,
@@ -391,8 +390,8 @@ def battery_charging_efficiency(battery, c_rate: float = 0.5) -> float:
     tb = battery_tables(battery)
     soc = 0.5 * (battery.soc_min + battery.soc_max)
     p = -c_rate * battery.capacity_kwh * 1e3           # charging [W]
-    _, current, loss, chem = bp.step(tb, soc, p, 1.0)
-    return float(chem / p) if p != 0 else 1.0
+    chem = bp.step(tb, soc, p, 1.0)[3]
+    return float(chem / p)
 
 
 def vecto_summary(kpis: dict, *, mass_kg: float, loading_kg: float, whtc_factor: float,

@@ -105,7 +105,6 @@ class Rules(Strategy):
         self.regen_downhill = regen_downhill
 
     def setup(self, ctx):
-        eng = ctx.truck.engine
         from hatsim.sim.build import engine_of
 
         eng = engine_of(ctx.truck)

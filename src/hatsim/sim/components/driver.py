@@ -159,6 +159,7 @@ def demand(p, dtab, road, st, sv):
     # look-ahead coasting latch
     if d.latched and s >= d.latch_s_m - 1e-6:
         d.latched = False
+    e_c = math.inf
     if (not d.latched) and dp.lookahead > 0 and v >= dp.lookahead_min_speed_mps:
         e_c = envelope_at(s, i, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
                           dp.lookahead_decel_mps2, False, d.stop_done)
@@ -184,9 +185,7 @@ def demand(p, dtab, road, st, sv):
             s1, i1, sg, road.brake_envelope_mps, vt_env, stop_g, d0_v, d0_d,
             dp.lookahead_decel_mps2, True, d.stop_done), vt)
         if (not d.latched) and dp.lookahead > 0 and v >= dp.lookahead_min_speed_mps:
-            e_c0 = envelope_at(s, i, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
-                               dp.lookahead_decel_mps2, False, d.stop_done)
-            dt = envelope_cut(v, dt, s, s1, e_c0, envelope_at(
+            dt = envelope_cut(v, dt, s, s1, e_c, envelope_at(
                 s1, i1, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
                 dp.lookahead_decel_mps2, False, d.stop_done), vt)
     v_ref = min(vt, e_b)
