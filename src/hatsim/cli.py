@@ -433,6 +433,7 @@ def sweep(
     """Run every point of a parameter sweep: a row per point (the varied keys, every KPI,
     the saving against the conventional truck, status and error) in DIR/results.parquet/
     and DIR/results.csv, and the figures."""
+    from hatsim.signals import Interrupted
     from hatsim.sweeps import sweep as run_sweep
 
     try:
@@ -440,10 +441,10 @@ def sweep(
                        chunk_size=chunk_size, figures=figure)
     except HatsimInputError as exc:
         _fail(exc)
-    except KeyboardInterrupt:
-        typer.echo(f"hatsim: interrupted; the points done are kept in {out}/: run the same "
-                   "command to finish the sweep", err=True)
-        raise typer.Exit(code=130) from None
+    except (KeyboardInterrupt, Interrupted):
+        typer.echo(f"hatsim: the points done are kept in {out}/: run the same command to "
+                   "finish the sweep", err=True)
+        raise
     counts = df["status"].value_counts().to_dict() if "status" in df else {}
     said = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
     typer.echo(f"{len(df)} points ({said}); wrote {out / 'results.parquet'}/ and "

@@ -1,6 +1,6 @@
 """A progress bar for commands that take more than a second, on a terminal only.
 
-The command line's ``run``, ``compare`` and ``vecto`` count their phases (reading the
+The command line's ``run`` and ``compare`` count their phases (reading the
 scenario, each simulation, each output file) through :class:`Phases`. The bar (rich's, on
 stderr, cleared when done) appears only when stderr is a terminal, ``--quiet`` is not given
 and the command is still at work after :data:`DELAY_S`; piped or redirected output never

@@ -439,18 +439,6 @@ def resample_profile(distance_m, elevation_m, *, speed_limit_mps=None, stop_s=No
     return grid, zg, held_minimum(s, vl, grid), stg
 
 
-def profile_route(distance_m, elevation_m, *, speed_limit_mps=None, stop_s=None,
-                  step_m: float | None = None, smoothing_m: float = 0.0,
-                  name: str = "route") -> Route:
-    """A :class:`Route` from a road's measured points, resampled and smoothed by
-    :func:`resample_profile`; the Route then takes the grade from the smoothed elevation
-    (:func:`grade_from_elevation`)."""
-    s, z, vl, st = resample_profile(distance_m, elevation_m, speed_limit_mps=speed_limit_mps,
-                                    stop_s=stop_s, step_m=step_m, smoothing_m=smoothing_m,
-                                    name=name)
-    return Route(s, z, speed_limit_mps=vl, stop_s=st, name=name)
-
-
 SUSTAINED_M = 500.0
 """Length over which ``route_summary`` reports the steepest sustained grade [m]."""
 GRADE_BINS_PCT = (-np.inf, -8.0, -6.0, -4.0, -2.0, -0.5, 0.5, 2.0, 4.0, 6.0, 8.0, np.inf)

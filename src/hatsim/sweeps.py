@@ -48,7 +48,6 @@ import itertools
 import json
 import math
 import os
-import sys
 import time
 import traceback
 import uuid
@@ -60,6 +59,8 @@ import numpy as np
 import pandas as pd
 
 from hatsim.errors import HatsimInputError, is_number
+from hatsim.io.export import write_atomically
+from hatsim.progress import wanted
 
 SWEEP_KEYS = {"scenario", "name", "mass", "vary", "sample"}
 SAMPLE_KEYS = {"method", "n", "seed"}
@@ -596,29 +597,18 @@ def _open_out(out: Path, sw: Sweep) -> set:
                                field="--out") from None
     from hatsim import __version__
 
-    _atomic_write(manifest, lambda p: p.write_text(json.dumps(
+    write_atomically(out, {MANIFEST: lambda p: p.write_text(json.dumps(
         {"hash": sw.hash, "source": sw.source, "name": sw.name, "n_points": len(sw.points),
          "keys": sw.keys, "mass": sw.mass, "hatsim": __version__, "base": sw.base,
-         "base_dir": sw.base_dir, "points": sw.points}, indent=1, default=str)))
+         "base_dir": sw.base_dir, "points": sw.points}, indent=1, default=str))})
     return set()
-
-
-def _atomic_write(target: Path, write) -> None:
-    """Write ``target`` through a temporary file beside it, renamed into place."""
-    tmp = target.with_name(f".{target.name}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _write_part(out: Path, rows: list[dict]) -> None:
     first = min(r["point"] for r in rows)
-    target = Path(out) / RESULTS / f"part-{first:07d}-{uuid.uuid4().hex[:8]}.parquet"
+    name = f"part-{first:07d}-{uuid.uuid4().hex[:8]}.parquet"
     df = _ordered(pd.DataFrame(rows))
-    _atomic_write(target, lambda p: df.to_parquet(p, index=False))
+    write_atomically(Path(out) / RESULTS, {name: lambda p: df.to_parquet(p, index=False)})
 
 
 def _ordered(df: pd.DataFrame, keys: list | None = None) -> pd.DataFrame:
@@ -721,7 +711,7 @@ def _progress(enabled):
                                TimeElapsedColumn, TimeRemainingColumn)
 
     if enabled is None:
-        enabled = sys.stderr.isatty()
+        enabled = wanted()
     return Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
                     TextColumn("{task.fields[rate]} points/s"), TimeElapsedColumn(),
                     TextColumn("left"), TimeRemainingColumn(), disable=not enabled,
@@ -790,8 +780,8 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
         df = _ordered(pd.DataFrame(rows), sw.keys).sort_values("point").reset_index(drop=True)
     else:
         df = _ordered(read_results(out), sw.keys)
-        _atomic_write(Path(out) / "results.csv",
-                      lambda p: df.to_csv(p, index=False, float_format="%.6g"))
+        write_atomically(Path(out), {"results.csv": lambda p: df.to_csv(
+            p, index=False, float_format="%.6g")})
         if figures and len(df):
             from hatsim.report.sweep import sweep_figures
 

@@ -106,8 +106,6 @@ def comparison_figure(x_a, ys_a, x_b, ys_b, labels, path: Path, names=("hatsim",
 def _binned_mean(km, values, weights, width_km):
     """Means of ``values`` weighted by ``weights`` (the steps' durations: time means of a
     power) over distance bins ``width_km`` wide: (bin centres [km], means)."""
-    import numpy as np
-
     edges = np.arange(km.min(), km.max() + width_km, width_km)
     if edges.size < 2:
         return km, values

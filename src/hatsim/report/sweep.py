@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hatsim.report.figures import _plt
+from hatsim.report.figures import _plt, _save
 
 
 def pareto_front(added_mass_kg, saving_pct) -> np.ndarray:
@@ -57,12 +57,8 @@ def sweep_figures(df: pd.DataFrame, out_dir: Path, title: str = "") -> list[Path
     a2.set_ylabel("fuel saving vs conventional [%]")
     for a in (a1, a2):
         a.axhline(0.0, color="0.5", lw=0.8)
-        a.grid(alpha=0.3)
     fig.suptitle(title or "Fuel saving against battery size and motor power")
-    path = out_dir / "saving_vs_battery_motor.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(_save(plt, fig, (a1, a2), out_dir / "saving_vs_battery_motor.png"))
 
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     ax.scatter(ok["added_mass_kg"], ok["saving_pct"], s=14, color="0.6", label="points")
@@ -73,11 +69,7 @@ def sweep_figures(df: pd.DataFrame, out_dir: Path, title: str = "") -> list[Path
                label="Pareto front")
     ax.set_xlabel("added mass: e-axle + battery [kg]")
     ax.set_ylabel("fuel saving vs conventional [%]")
-    ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title(title or "Fuel saving against added mass")
-    path = out_dir / "pareto_saving_mass.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(_save(plt, fig, (ax,), out_dir / "pareto_saving_mass.png"))
     return written
