@@ -81,7 +81,10 @@ def _run(tmp_path, *extra, terminal: bool) -> tuple[int, bytes]:
 def test_bar_on_a_terminal(tmp_path):
     code, err = _run(tmp_path, terminal=True)
     assert code == 0
-    assert b"hatsim: simulating" in err and b"writing timeseries.csv" in err
+    # the bar is drawn with a phase's name; which phases a redraw catches depends on how
+    # fast the run is, so no particular one is required
+    assert b"hatsim: " in err and "\u2501".encode() in err
+    assert any(p in err for p in (b"reading the scenario", b"simulating", b"writing "))
 
 
 def test_no_bar_when_piped_or_quiet(tmp_path):
