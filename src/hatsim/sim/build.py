@@ -10,7 +10,10 @@ declare is an error, not a silent zero.
 
 from __future__ import annotations
 
+import itertools
 import math
+import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -29,7 +32,7 @@ from hatsim.road import Route
 from hatsim.sim import layout, tables
 from hatsim.sim.components.brakes import RET_PRIMARY, RET_SECONDARY
 from hatsim.sim.components.driver import brake_envelope
-from hatsim.vehicle import RPM_TO_RADPS, Driveline, Truck, generic_engine
+from hatsim.vehicle import RPM_TO_RADPS, Driveline, Engine, Truck, generic_engine
 
 EMPTY = np.zeros(0)
 """A table a truck has nothing to put in (the code reading it checks the flag first)."""
@@ -53,7 +56,10 @@ def engine_of(truck: Truck):
 def effective_driveline(truck: Truck, options: SimOptions) -> Driveline:
     """The driveline the loop uses: the truck's, or with the paper's constant efficiencies
     (Eq. 7's eta_cx per gear and eta_diff for the axle) under ``driveline_losses='paper'``."""
-    dlin = truck.driveline
+    return _effective(truck.driveline, options)
+
+
+def _effective(dlin: Driveline, options: SimOptions) -> Driveline:
     if options.driveline_losses == "paper":
         dlin = dlin.model_copy(update={
             "gears": [g.model_copy(update={"efficiency": dlin.gearbox_efficiency,
@@ -98,8 +104,7 @@ def _axles(truck, options):
             "aero_trailer_share": options.aero_trailer_share, **geom}
 
 
-def _engine(truck, options):
-    eng = engine_of(truck)
+def _engine(eng, options):
     fl_w, fl_t, dr_w, dr_t = engine_curves(eng)
     w_idle = eng.idle_speed_rpm * RPM_TO_RADPS
     pt1_on = bool(options.dynamic_full_load and eng.pt1_time_constant)
@@ -116,9 +121,8 @@ def _engine(truck, options):
     return params, tabs
 
 
-def _gearbox(truck, options):
-    eng = engine_of(truck)
-    dlin = effective_driveline(truck, options)
+def _gearbox(eng, driveline, options):
+    dlin = _effective(driveline, options)
     fl_w, fl_t, dr_w, dr_t = engine_curves(eng)
     tmax = float(np.max(fl_t))
     dmax = float(np.max(np.abs(dr_t)))
@@ -144,8 +148,8 @@ def _gearbox(truck, options):
     return params, tabs
 
 
-def _brakes(truck, options):
-    ret = effective_driveline(truck, options).retarder
+def _brakes(driveline, options):
+    ret = _effective(driveline, options).retarder
     if ret is None:
         return ({"retarder": 0, "retarder_ratio": 0.0},
                 {"retarder_speed_radps": np.array([0.0, 1.0]),
@@ -255,7 +259,57 @@ def brake_distance_table(accel_table, v_max=70.0, dv=0.05):
     return v, d
 
 
+ROAD_CACHE_SIZE = 8
+"""Road and driver blocks kept (:func:`_road_and_driver`): a sweep over trucks on one road
+with one driver builds them once; each holds some ten arrays of the route's length."""
+_ROAD_CACHE: OrderedDict = OrderedDict()
+_ROUTE_TOKENS: dict = {}
+_TOKENS = itertools.count()
+
+
+def route_token(route: Route) -> int | None:
+    """A key for the contents of ``route`` while it lives: a number of its own for each
+    :class:`hatsim.road.Route` object, dropped when the object is.
+
+    A Route is a frozen dataclass whose arrays it made read-only, so the same object has
+    the same road; a new or rebuilt route is another object with another token (hashing
+    the arrays would cost about as much as what the cache saves). None (do not cache) when
+    an array has been made writeable again."""
+    arrays = (route.distance_m, route.elevation_m, route.speed_limit_mps, route.stop_s,
+              route.grade)
+    if any(a.flags.writeable for a in arrays):
+        return None
+    rid = id(route)
+    token = _ROUTE_TOKENS.get(rid)
+    if token is None:
+        token = _ROUTE_TOKENS[rid] = next(_TOKENS)
+        weakref.finalize(route, _ROUTE_TOKENS.pop, rid, None)
+    return token
+
+
 def _road_and_driver(route: Route, driver: Driver, top_mps=math.inf):
+    """The road and driver table groups and the time limit of a run (cached per route
+    object, driver and top speed; the arrays read-only, the dicts the caller's own)."""
+    token = route_token(route)
+    key = None if token is None else (token, driver.model_dump_json(), float(top_mps))
+    hit = _ROAD_CACHE.get(key) if key is not None else None
+    if hit is None:
+        hit = _road_and_driver_uncached(route, driver, top_mps)
+        for group in hit[:2]:
+            for a in group.values():
+                if a.flags.writeable:
+                    a.setflags(write=False)
+        if key is not None:
+            _ROAD_CACHE[key] = hit
+            while len(_ROAD_CACHE) > ROAD_CACHE_SIZE:
+                _ROAD_CACHE.popitem(last=False)
+    else:
+        _ROAD_CACHE.move_to_end(key)
+    road, drv, t_end_max = hit
+    return dict(road), dict(drv), t_end_max
+
+
+def _road_and_driver_uncached(route: Route, driver: Driver, top_mps=math.inf):
     vt, stop = route_targets(route, min(driver.cruise_speed_mps, top_mps))
     if not np.any(vt >= MIN_TARGET_SPEED_MPS):
         raise HatsimInputError(f"the target speed (the driver's cruise speed "
@@ -336,9 +390,11 @@ def _strategy_flags(strategy) -> dict:
 
 def _powertrain_groups(truck: Truck, options: SimOptions, soc_start: float | None = None):
     """The truck's parameter blocks and table groups (everything but road, driver and sim)."""
-    eng_p, eng_t = _engine(truck, options)
-    gb_p, gb_t = _gearbox(truck, options)
-    br_p, br_t = _brakes(truck, options)
+    eng = truck.engine
+    (eng_p, eng_t), (gb_p, gb_t), (br_p, br_t), fuel = _engine_driveline_cached(
+        None if eng is None else eng.model_dump_json(), truck.driveline.model_dump_json(),
+        options.model_dump_json())
+    eng_p, eng_t, gb_p, gb_t, br_p, br_t = map(dict, (eng_p, eng_t, gb_p, gb_t, br_p, br_t))
     bat_p, bat_t = _battery(truck, soc_start)
     ea_p, ea_t = _eaxle(truck)
     cda_v, cda_t = cd_area_curve(truck)
@@ -347,8 +403,24 @@ def _powertrain_groups(truck: Truck, options: SimOptions, soc_start: float | Non
               "battery": bat_p}
     tabs = {"aero": {"speed_mps": cda_v, "cda_m2": cda_t}, "engine": eng_t,
             "gearbox": gb_t, "brakes": br_t, "battery": bat_t, "motor": ea_t,
-            "fuel": fuel_tables(engine_of(truck))._asdict()}
+            "fuel": fuel._asdict()}
     return params, tabs
+
+
+@lru_cache(maxsize=16)
+def _engine_driveline_cached(engine_json: str | None, driveline_json: str, options_json: str):
+    """The engine's, gearbox's and brakes' blocks and the fuel tables of a truck's engine
+    and driveline under ``options`` (cached on their contents: a sweep over e-axles and
+    batteries builds them once; the arrays read-only)."""
+    eng = generic_engine() if engine_json is None else Engine.model_validate_json(engine_json)
+    dlin = Driveline.model_validate_json(driveline_json)
+    options = SimOptions.model_validate_json(options_json)
+    blocks = (_engine(eng, options), _gearbox(eng, dlin, options), _brakes(dlin, options))
+    for _, tabs in blocks:
+        for a in tabs.values():
+            if a.flags.writeable:
+                a.setflags(write=False)
+    return (*blocks, fuel_tables(eng))
 
 
 def _inputs(params: dict, tabs: dict) -> LoopInputs:
