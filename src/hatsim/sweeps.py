@@ -53,7 +53,6 @@ import traceback
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
-from typing import get_args
 
 import numpy as np
 import pandas as pd
@@ -126,20 +125,9 @@ def _flatten(table: dict, prefix: str = "") -> dict:
     return out
 
 
-def _model_of(annotation):
-    """The pydantic model inside an annotation (``Motor | None`` -> Motor), or None."""
-    from pydantic import BaseModel
-
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for a in get_args(annotation):
-        m = _model_of(a)
-        if m is not None:
-            return m
-    return None
-
-
 def _check_model_path(model, parts: list, key: str, src: str) -> None:
+    from hatsim.io.scenario import model_of
+
     where = model
     for i, part in enumerate(parts):
         fields = where.model_fields
@@ -148,7 +136,7 @@ def _check_model_path(model, parts: list, key: str, src: str) -> None:
                                    f"{'.'.join([key.split('.')[0]] + parts[:i]) or key} "
                                    f"(allowed: {', '.join(sorted(fields))})", source=src,
                                    field=key)
-        sub = _model_of(fields[part].annotation)
+        sub = model_of(fields[part].annotation)
         if i < len(parts) - 1 and sub is None:
             raise HatsimInputError(f"vary.{key}: {part!r} is a value, not a table",
                                    source=src, field=key)

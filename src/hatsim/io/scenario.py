@@ -41,7 +41,7 @@ from __future__ import annotations
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 from hatsim.errors import HatsimInputError, is_number
 from hatsim.io.routes import ROUTE_OPTIONS
@@ -229,7 +229,8 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
     except (HatsimInputError, TypeError) as exc:
         raise HatsimInputError(f"truck.preset: {exc}", source=src) from None
     if tspec:
-        truck = with_overrides(truck, tspec, source=src, prefix="truck")
+        truck = truck_with_overrides(truck, tspec, src, cache=cache,
+                                     cache_key=("preset", preset_name))
     inputs = [path.resolve()] if path.is_file() else []
     rspec = data.get("route", {"kind": "paper"})
     key = ("route", repr(sorted(rspec.items())) if isinstance(rspec, dict) else repr(rspec),
@@ -283,6 +284,78 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
     return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src, energy=energy,
                     inputs=tuple(inputs))
+
+
+def model_of(annotation):
+    """The pydantic model inside an annotation (``Motor | None`` -> Motor), or None."""
+    from pydantic import BaseModel
+
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for a in get_args(annotation):
+        m = model_of(a)
+        if m is not None:
+            return m
+    return None
+
+
+def _frozen(value):
+    """A hashable key of a TOML value that tells its types apart (``1``, ``1.0`` and ``True``
+    are equal in Python but validate differently: a strict bool refuses ``1``)."""
+    if isinstance(value, dict):
+        return ("dict", tuple(sorted((str(k), _frozen(v)) for k, v in value.items())))
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__, tuple(_frozen(v) for v in value))
+    return (type(value).__name__, repr(value))
+
+
+def truck_with_overrides(truck: Truck, overrides: dict, src: str, *, cache: dict | None = None,
+                         cache_key=None) -> Truck:
+    """``truck`` with a scenario's ``[truck]`` overrides, as
+    :func:`hatsim.vehicle.with_overrides` gives it, validating only what they touch.
+
+    ``with_overrides`` dumps the whole truck and validates it again (on a VECTO engine with
+    its fuel map some 6 ms); here each part named (``battery``, ``eaxle``, ...) is its old
+    fields merged with the new ones and validated as its own model, and the truck is then
+    validated from its parts, the untouched ones as they are (pydantic does not validate a
+    model instance again). The truck's own checks (its model validator) run as before. On
+    any error the whole truck is validated the old way, so that the message, its field and
+    its value are those of ``with_overrides``.
+
+    ``cache`` (with ``cache_key``, naming ``truck`` in it, e.g. its preset) keeps each part
+    built from the same overrides, for callers that build many trucks from one preset.
+    """
+    from pydantic import ValidationError
+
+    fields = Truck.model_fields
+    parts = {name: getattr(truck, name) for name in fields}
+    try:
+        for name, value in overrides.items():
+            model = model_of(fields[name].annotation) if name in fields else None
+            if model is None or not isinstance(value, dict):
+                parts[name] = value          # a plain field, or a value the truck refuses
+                continue
+            key = (cache_key, "part", name, _frozen(value)) if cache_key is not None else None
+            if cache is not None and key is not None and key in cache:
+                parts[name] = cache[key]
+                continue
+            old = parts[name]
+            merged = _merge(old.model_dump(), value) if isinstance(old, model) else value
+            parts[name] = model.model_validate(merged)
+            if cache is not None and key is not None:
+                cache[key] = parts[name]
+        return Truck.model_validate(parts)
+    except ValidationError:
+        return with_overrides(truck, overrides, source=src, prefix="truck")
+
+
+def _merge(base: dict, new: dict) -> dict:
+    """``base`` with ``new``'s values, nested tables merged (as ``with_overrides`` does)."""
+    out = dict(base)
+    for k, v in new.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
+            else v
+    return out
 
 
 def load_strategy_module(spec, base: Path, src: str) -> None:
