@@ -284,3 +284,88 @@ def test_pareto_front():
     mass = [100, 200, 200, 300, 400, 50]
     saving = [2.0, 3.0, 1.0, 2.5, 4.0, -1.0]
     assert list(pareto_front(mass, saving)) == [5, 0, 1, 4]
+
+
+# ------------------------------------------------------------- time limit and lost workers
+
+MISBEHAVING = '''
+import os
+import signal
+import time
+
+from hatsim.errors import HatsimInputError
+from hatsim.strategies import register
+from hatsim.strategies.builtin import NoAssist
+
+
+@register
+class Misbehaving(NoAssist):
+    """No force; its set-up (in the worker, inside the run) first does ``action``."""
+    name = "misbehaving"
+
+    def __init__(self, action: str = "none"):
+        if action not in ("none", "sleep", "exit", "sigkill", "segv"):
+            raise HatsimInputError(f"action = {action!r}", field="action")
+        self.action = action
+
+    def setup(self, ctx):
+        if self.action == "sleep":
+            time.sleep(600)
+        elif self.action == "exit":
+            os._exit(3)
+        elif self.action == "sigkill":
+            os.kill(os.getpid(), signal.SIGKILL)
+        elif self.action == "segv":
+            os.kill(os.getpid(), signal.SIGSEGV)
+        return super().setup(ctx)
+'''
+
+
+def _misbehaving(tmp_path, actions):
+    (tmp_path / "misbehaving.py").write_text(MISBEHAVING)
+    base = BASE.replace('name = "rules"', 'name = "misbehaving"\nmodule = "misbehaving.py"')
+    return _files(tmp_path, f'scenario = "base.toml"\n[vary]\n"strategy.action" = '
+                            f'{json.dumps(actions)}\n', base)
+
+
+def test_a_point_past_the_time_limit_is_recorded_and_the_sweep_goes_on(tmp_path):
+    f = _misbehaving(tmp_path, ["none", "sleep", "none"])
+    t0 = time.monotonic()
+    df = sweep(f, tmp_path / "out", workers=1, chunk_size=3, time_limit_s=15, progress=False,
+               figures=False)
+    took = time.monotonic() - t0
+    assert took < 300, took                      # the 600 s sleep was not waited out
+    assert list(df["point"]) == [0, 1, 2]
+    assert list(df["status"]) == ["ok", "error", "ok"]
+    assert df.loc[1, "error"].startswith("ran past the time limit of 15 s")
+    assert df.loc[1, "run_s"] >= 15
+    assert df.loc[0, "fuel_g"] == df.loc[2, "fuel_g"]        # the point after it ran anew
+    # the error is the point's row: a resumed sweep runs nothing again
+    again = sweep(f, tmp_path / "out", workers=1, progress=False, figures=False)
+    _same(df, again)
+
+
+def test_a_crashed_or_killed_worker_loses_only_its_point(tmp_path):
+    f = _misbehaving(tmp_path, ["none", "exit", "none", "sigkill", "none", "segv", "none"])
+    out = tmp_path / "out"
+    df = sweep(f, out, workers=1, chunk_size=7, progress=False, figures=False)
+    assert list(df["point"]) == list(range(7))
+    assert list(df["status"]) == ["ok", "error", "ok", "error", "ok", "error", "ok"]
+    err = df["error"]
+    assert "died (exited with status 3)" in err[1]
+    assert "died (killed by SIGKILL" in err[3]
+    assert "died (killed by SIGSEGV: a segmentation fault)" in err[5]
+    assert err[1].endswith("the sweep went on with a new worker")
+    assert df.loc[[0, 2, 4, 6], "fuel_g"].nunique() == 1
+    # each point in exactly one part: what the lost worker had done is kept, the rest of
+    # its chunk ran on the next worker
+    parts = [set(pd.read_parquet(p)["point"]) for p in (out / RESULTS).glob("part-*")]
+    assert sorted(p for s in parts for p in s) == list(range(7))
+    assert len(parts) == 4
+
+
+def test_time_limit_is_checked(tmp_path):
+    f = _files(tmp_path)
+    for bad in (0, -1, "10", True, float("nan")):
+        with pytest.raises(HatsimInputError, match="time_limit_s"):
+            sweep(f, None, workers=1, time_limit_s=bad, progress=False)

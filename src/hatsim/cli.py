@@ -429,6 +429,9 @@ def sweep(
     chunk_size: Optional[int] = typer.Option(None, "--chunk-size", help="Points per task "
                                              "(default: about 16 tasks a worker, at most 32)."),
     figure: bool = typer.Option(True, "--figure/--no-figure", help="Draw the figures."),
+    time_limit: float = typer.Option(600.0, "--time-limit", help="Longest run of one point "
+                                     "on local workers, in seconds (0: no limit); a point "
+                                     "past it is recorded as failed and the sweep goes on."),
 ):
     """Run every point of a parameter sweep: a row per point (the varied keys, every KPI,
     the saving against the conventional truck, status and error) in DIR/results.parquet/
@@ -438,7 +441,8 @@ def sweep(
 
     try:
         df = run_sweep(sweep_file, out, workers=workers, scheduler=scheduler,
-                       chunk_size=chunk_size, figures=figure)
+                       chunk_size=chunk_size, figures=figure,
+                       time_limit_s=None if time_limit == 0 else time_limit)
     except HatsimInputError as exc:
         _fail(exc)
     except (KeyboardInterrupt, Interrupted):

@@ -81,6 +81,10 @@ sweep (a chunk is at most 1/16 of a worker's share) ..."""
 CHUNK_MAX = 32
 """... and at most this many points in one, so that results come back (and are saved) every
 second or two on a 30-50 ms point, while a task's scheduling costs little beside it."""
+TIME_LIMIT_S = 600.0
+"""Default limit of one point's run on local workers [s]: a point of a VECTO cycle takes
+0.05-1 s, a dynamic-programming strategy's set-up on a long route up to a minute or two; ten
+minutes is a hang. A worker compiles or loads the loop before its first point, outside it."""
 
 
 @dataclass
@@ -507,10 +511,10 @@ def run_point(job: dict, point: dict) -> dict:
     row.update(_truck_facts(truck))
     cmp = comparison_row(kpis, ran, sc.energy)
     conv = conventional_truck(truck)
-    key = json.dumps([conv.model_dump(mode="json", exclude={"name"}), data.get("route"),
-                      job["base_dir"], sc.driver.model_dump(mode="json"),
-                      sc.options.model_dump(mode="json"), sc.energy.model_dump(mode="json")],
-                     sort_keys=True, default=str)
+    key = (conv.model_dump_json(exclude={"name"}),
+           json.dumps(data.get("route"), sort_keys=True, default=str), job["base_dir"],
+           sc.driver.model_dump_json(), sc.options.model_dump_json(),
+           sc.energy.model_dump_json())
     if key not in baselines:
         bk, bt = simulate_kpis(truck, sc.route, "conventional", sc.driver, sc.options,
                                energy=sc.energy)
@@ -634,22 +638,203 @@ def _chunks(todo: list, workers: int, chunk_size: int | None) -> list[list]:
     return [todo[i:i + chunk_size] for i in range(0, len(todo), chunk_size)]
 
 
-def _local(job, todo, workers, chunk_size):
-    """Chunks' rows as they finish, on ``workers`` local processes (spawned, each loading
-    the compiled loop once)."""
-    chunks = _chunks(todo, workers, chunk_size)
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+def _lost_row(i: int, point: dict, error: str, run_s: float) -> dict:
+    """The row of a point whose worker did not give one (it died, or ran past the limit)."""
+    row = {"status": "error", "error": error, "point": i}
+    row.update({k: _scalar(v) for k, v in point.items()})
+    row["run_s"] = run_s
+    row["cpu_s"] = float("nan")
+    return row
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                             initializer=_warm) as pool:
-        futures = [pool.submit(run_chunk, job, c) for c in chunks]
+
+def _how_it_ended(exitcode) -> str:
+    import signal
+
+    if exitcode is None:
+        return "its connection closed"
+    if exitcode < 0:
         try:
-            for f in as_completed(futures):
-                yield f.result()
-        finally:
-            for f in futures:
-                f.cancel()
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = f"signal {-exitcode}"
+        hint = {"SIGKILL": ": out of memory (the kernel's OOM killer) or kill -9",
+                "SIGSEGV": ": a segmentation fault", "SIGABRT": ": an abort",
+                "SIGBUS": ": a bus error"}.get(name, "")
+        return f"killed by {name}{hint}"
+    return f"exited with status {exitcode}"
+
+
+def _worker_main(conn, job: dict) -> None:
+    """A local worker process: load the loop, say so, then run the chunks it is sent,
+    sending each point's row as soon as it is done (so that the parent knows which point
+    runs, and since when). Ends on None, or when the parent is gone."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to act on
+    try:
+        try:
+            _warm()
+        except Exception as exc:  # noqa: BLE001 - told to the parent, which stops
+            conn.send(("failed", f"{type(exc).__name__}: {exc}"))
+            return
+        conn.send(("ready", os.getpid()))
+        while True:
+            chunk = conn.recv()
+            if chunk is None:
+                return
+            for i, point in chunk:
+                conn.send(("row", run_chunk(job, [(i, point)])[0]))
+    except (EOFError, OSError):                      # the parent is gone
+        return
+
+
+@dataclass
+class _Worker:
+    proc: object
+    conn: object
+    ready: bool = False
+    chunk: list | None = None
+    rows: list | None = None
+    since: float = 0.0
+    """When its current point started (time.monotonic)."""
+
+
+START_FAILURES = 3
+"""Workers in a row that die before they are ready: then the sweep stops (a worker that
+cannot load the loop will not do so on the next try)."""
+
+
+def _local(job, todo, workers, chunk_size, time_limit_s=None):
+    """Chunks' rows as they finish, on ``workers`` local processes (spawned, each loading
+    the compiled loop once).
+
+    A point that runs longer than ``time_limit_s`` has its worker killed; a worker that dies
+    (a segfault, SIGKILL, ``os._exit``) loses the point it was running. Either way that
+    point gets a row with the error, the rest of its chunk goes back to the queue and a
+    fresh worker takes the place of the lost one."""
+    import multiprocessing as mp
+    from collections import deque
+    from multiprocessing.connection import wait
+
+    ctx = mp.get_context("spawn")
+    queue = deque(_chunks(todo, workers, chunk_size))
+    pool: list[_Worker] = []
+    start_failures = 0
+    finished = False
+
+    def start() -> _Worker:
+        ours, theirs = ctx.Pipe(duplex=True)
+        proc = ctx.Process(target=_worker_main, args=(theirs, job), daemon=True,
+                           name="hatsim-sweep-worker")
+        proc.start()
+        theirs.close()
+        return _Worker(proc, ours)
+
+    def drain(w: _Worker):
+        """Read what ``w`` sent; rows of chunks it finished. False when its pipe closed."""
+        nonlocal start_failures
+        done = []
+        try:
+            while w.conn.poll():
+                kind, value = w.conn.recv()
+                if kind == "ready":
+                    w.ready, start_failures = True, 0
+                elif kind == "failed":
+                    raise RuntimeError(f"a sweep worker could not load the simulation: {value}")
+                elif kind == "row":
+                    w.rows.append(value)
+                    w.since = time.monotonic()
+                    if len(w.rows) == len(w.chunk):
+                        done.append(w.rows)
+                        w.chunk, w.rows = None, None
+        except (EOFError, OSError):
+            return done, False
+        return done, True
+
+    def lose(w: _Worker, why: str) -> list:
+        """``w`` is gone: its current point's error row after the rows it gave, the rest of
+        its chunk queued again first."""
+        if w.chunk is None:
+            return []
+        n = len(w.rows)
+        i, point = w.chunk[n]
+        rows = w.rows + [_lost_row(i, point, why, time.monotonic() - w.since)]
+        if w.chunk[n + 1:]:
+            queue.appendleft(w.chunk[n + 1:])
+        w.chunk, w.rows = None, None
+        return [rows]
+
+    try:
+        pool = [start() for _ in range(min(workers, len(queue)))]
+        while pool:
+            for w in pool:
+                if w.ready and w.chunk is None and queue:
+                    w.chunk, w.rows, w.since = queue.popleft(), [], time.monotonic()
+                    try:
+                        w.conn.send(w.chunk)
+                    except OSError:             # it died idle: the chunk is not its loss
+                        queue.appendleft(w.chunk)
+                        w.chunk = w.rows = None
+            busy = [w for w in pool if w.chunk is not None]
+            if not busy and not queue:
+                break
+            timeout = None
+            if time_limit_s is not None and busy:
+                timeout = max(0.0, min(w.since for w in busy) + time_limit_s
+                              - time.monotonic())
+            wait([w.conn for w in pool] + [w.proc.sentinel for w in pool], timeout)
+            for k, w in enumerate(pool):
+                done, open_ = drain(w)
+                yield from done
+                over = (time_limit_s is not None and w.chunk is not None
+                        and time.monotonic() - w.since > time_limit_s)
+                if open_ and w.proc.is_alive() and not over:
+                    continue
+                if over and open_ and w.proc.is_alive():
+                    n = len(w.rows)
+                    w.proc.kill()
+                    w.proc.join()
+                    done, _ = drain(w)              # a row sent as it was stopped
+                    yield from done
+                    if w.chunk is not None and len(w.rows) > n:
+                        queue.appendleft(w.chunk[len(w.rows):])   # not that point's doing
+                        w.chunk = None
+                    yield from lose(w, f"ran past the time limit of {time_limit_s:g} s "
+                                       "(time_limit_s); its worker was stopped")
+                else:
+                    w.proc.join(5)
+                    if w.proc.is_alive():
+                        w.proc.kill()
+                        w.proc.join()
+                    if not w.ready:
+                        start_failures += 1
+                        if start_failures >= START_FAILURES:
+                            raise RuntimeError(
+                                f"{START_FAILURES} sweep workers in a row died as they started "
+                                f"(the last {_how_it_ended(w.proc.exitcode)})")
+                    yield from lose(w, "the worker process running this point died "
+                                       f"({_how_it_ended(w.proc.exitcode)}); the sweep went "
+                                       "on with a new worker")
+                w.conn.close()
+                pool[k] = start() if queue else None      # a fresh one for what is left
+            pool = [w for w in pool if w is not None]
+        finished = True
+    finally:
+        pool = [w for w in pool if w is not None]
+        for w in pool:                  # done: let them end; interrupted: stop them now
+            try:
+                if finished:
+                    w.conn.send(None)
+                else:
+                    w.proc.kill()
+            except OSError:
+                pass
+        for w in pool:
+            w.proc.join(5)
+            if w.proc.is_alive():
+                w.proc.kill()
+                w.proc.join()
+            w.conn.close()
 
 
 def _dask(job, todo, workers, chunk_size, scheduler):
@@ -671,13 +856,29 @@ def _dask(job, todo, workers, chunk_size, scheduler):
             workers = max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
         chunks = _chunks(todo, workers, chunk_size)
         [job_f] = client.scatter([job], broadcast=True)
-        futures = [client.submit(run_chunk, job_f, c, pure=False) for c in chunks]
+        tasks = {}
+        for c in chunks:
+            tasks[client.submit(run_chunk, job_f, c, pure=False)] = c
         try:
             with client.as_current():
-                for f in as_completed(futures):
-                    yield f.result()
+                running = as_completed(list(tasks))
+                for f in running:
+                    c = tasks.pop(f)
+                    try:
+                        rows = f.result()
+                    except Exception as exc:  # noqa: BLE001 - KilledWorker: workers died on it
+                        if len(c) > 1:        # find the point: each on its own
+                            for one in c:
+                                g = client.submit(run_chunk, job_f, [one], pure=False)
+                                tasks[g] = [one]
+                                running.add(g)
+                            continue
+                        (i, point), = c
+                        rows = [_lost_row(i, point, "the dask worker running this point died "
+                                          f"({type(exc).__name__}: {exc})", float("nan"))]
+                    yield rows
         finally:
-            client.cancel(futures)
+            client.cancel(list(tasks))
     finally:
         client.close()
 
@@ -694,6 +895,16 @@ def _n_workers(workers, scheduler) -> int | None:
         os.cpu_count() or 1)
 
 
+def _time_limit(value) -> float | None:
+    if value is None or (is_number(value) and value == math.inf):
+        return None
+    if not (is_number(value) and math.isfinite(value) and value > 0):
+        raise HatsimInputError(f"time_limit_s (--time-limit) = {value!r}: allowed a number of "
+                               "seconds > 0 (no limit: None, or 0 on the command line)",
+                               field="time_limit_s")
+    return float(value)
+
+
 def _progress(enabled):
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn, TimeRemainingColumn)
@@ -708,7 +919,8 @@ def _progress(enabled):
 
 def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
           scheduler: str | None = None, chunk_size: int | None = None,
-          progress: bool | None = None, figures: bool = True) -> pd.DataFrame:
+          progress: bool | None = None, figures: bool = True,
+          time_limit_s: float | None = TIME_LIMIT_S) -> pd.DataFrame:
     """Run every point of a sweep and return its table, a row per point.
 
     Parameters
@@ -731,6 +943,12 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
         A progress bar on stderr; default: when stderr is a terminal.
     figures : bool
         With ``out``, draw the figures when the sweep ends.
+    time_limit_s : float, optional
+        Longest run of one point on local workers [s] (default :data:`TIME_LIMIT_S`; None:
+        no limit). A point past it has its worker stopped and a row with the error; so has a
+        point whose worker process dies (a crash, SIGKILL); the sweep goes on with a fresh
+        worker. Not applied with ``scheduler`` (dask cannot stop a running task; a dask
+        worker that dies has its points recorded as failed the same way).
 
     Returns
     -------
@@ -745,13 +963,14 @@ def sweep(spec, out: str | Path | None = None, *, workers: int | None = None,
         raise HatsimInputError(f"chunk_size = {chunk_size!r}: allowed an integer >= 1",
                                field="chunk_size")
     n_workers = _n_workers(workers, scheduler)
+    time_limit_s = _time_limit(time_limit_s)
     done = _open_out(Path(out), sw) if out is not None else set()
     todo = [(i, p) for i, p in enumerate(sw.points) if i not in done]
     job = {"base": sw.base, "base_dir": sw.base_dir, "mass": sw.mass, "tare_kg": sw.tare_kg}
     rows: list[dict] = []
     if todo:
         gen = (_dask(job, todo, n_workers, chunk_size, scheduler) if scheduler is not None
-               else _local(job, todo, n_workers, chunk_size))
+               else _local(job, todo, n_workers, chunk_size, time_limit_s))
         t0 = time.perf_counter()
         with _progress(progress) as bar:
             task = bar.add_task("sweep", total=len(sw.points), completed=len(done), rate="-")

@@ -256,9 +256,9 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
         if not 0 < v <= 216:
             raise HatsimInputError(f"driver.cruise_speed_kmh = {v!r}: outside the allowed "
                                    "range (0, 216] km/h", source=src)
-    driver = build(Driver, dspec, source=src, prefix="driver")
-    options = build(SimOptions, data.get("options", {}), source=src, prefix="options")
-    energy = build(EnergyOptions, data.get("energy", {}), source=src, prefix="energy")
+    driver = _built(Driver, dspec, src, "driver", cache)
+    options = _built(SimOptions, data.get("options", {}), src, "options", cache)
+    energy = _built(EnergyOptions, data.get("energy", {}), src, "energy", cache)
     sspec = data.get("strategy", {"name": "none"})
     if isinstance(sspec, str):
         sspec = {"name": sspec}
@@ -284,6 +284,16 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
     return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src, energy=energy,
                     inputs=tuple(inputs))
+
+
+def _built(model, spec: dict, src: str, prefix: str, cache: dict | None):
+    """``build(model, spec)``, kept in ``cache`` (when given) under the spec's contents."""
+    if cache is None:
+        return build(model, spec, source=src, prefix=prefix)
+    key = (model.__name__, _frozen(spec))
+    if key not in cache:
+        cache[key] = build(model, spec, source=src, prefix=prefix)
+    return cache[key]
 
 
 def model_of(annotation):
