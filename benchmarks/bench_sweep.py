@@ -10,7 +10,9 @@ baseline (one per worker), and writing the Parquet parts and the CSV (no figures
 ``sweep_speedup_2w`` is the ratio. ``HATSIM_BENCH_SWEEP_POINTS`` changes the number of
 points. The machine's other load shows in these figures: each line also gives the mean wall
 and CPU time of a point in the workers (their ratio is the share of a core a worker got)
-and the load average as it ended; run it on a quiet machine.
+and the 1-minute load average as it started and as it ended; run it on a quiet machine
+(on this 2-core machine a load above about 1 at the start means another process holds a
+core, and the 2-worker figure then measures that, not the sweep).
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ def main() -> None:
         (tmp / "sweep.toml").write_text(SWEEP.format(n=n))
         rates = {}
         for workers in (1, 2):
+            load0 = os.getloadavg()[0]
             t0 = time.perf_counter()
             df = sweep(tmp / "sweep.toml", tmp / f"out{workers}", workers=workers,
                        progress=False, figures=False)
@@ -73,6 +76,7 @@ def main() -> None:
                               "seconds": round(dt, 2), "ok": ok,
                               "mean_point_s": round(float(df["run_s"].mean()), 4),
                               "mean_point_cpu_s": round(float(df["cpu_s"].mean()), 4),
+                              "load_average_start": round(load0, 2),
                               "load_average": round(os.getloadavg()[0], 2)}))
         print(json.dumps({"name": "sweep_speedup_2w", "value": round(rates[2] / rates[1], 3),
                           "unit": "x"}))
