@@ -369,3 +369,11 @@ def test_time_limit_is_checked(tmp_path):
     for bad in (0, -1, "10", True, float("nan")):
         with pytest.raises(HatsimInputError, match="time_limit_s"):
             sweep(f, None, workers=1, time_limit_s=bad, progress=False)
+    r = subprocess.run([sys.executable, "-m", "hatsim.cli", "sweep", str(f), "--out",
+                        str(tmp_path / "out"), "--time-limit", "-1"], cwd=REPO,
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        "hatsim: error: time_limit_s (--time-limit) = -1.0: allowed a number of seconds > 0 "
+        "(no limit: None, or 0 on the command line)"]
+    assert not (tmp_path / "out").exists()
