@@ -424,6 +424,41 @@ def test_inlined_in_a_compiled_loop(generic_map_engine):
     assert s == pytest.approx(rate.sum(), rel=1e-12) and k == out.sum()
 
 
+@numba.njit
+def _near_sweep(ft, w, t, t_drag, t_full):
+    """fuel_rate_near along the points in order, each with the triangle of the one before
+    as its hint, against fuel_rate_at; returns the largest difference and the hits."""
+    worst = 0.0
+    hits = 0
+    k = -1
+    for i in range(w.shape[0]):
+        ref = fl.fuel_rate_at(ft, w[i], t[i], t_drag[i], t_full[i])[0]
+        got, k_new = fl.fuel_rate_near(ft, w[i], t[i], t_drag[i], t_full[i], k)
+        hits += k_new == k and k >= 0
+        worst = max(worst, abs(got - ref))
+        k = k_new
+    return worst, hits
+
+
+@pytest.mark.parametrize("make", [eng.generic_40t_engine, synthetic_engine, generic_engine])
+def test_fuel_rate_near_equals_fuel_rate_at(make):
+    """The triangle hint changes no rate to the last bit, on points that move a little from
+    one to the next (as an ECMS search's candidates do) and on points that jump."""
+    e = make()
+    ft = fl.fuel_tables(e)
+    w, t = special_points(e, np.random.default_rng(5), 3000)
+    fs, ftq, ds, dtq = eng.engine_curves(e)
+    t_full = np.interp(w, fs, ftq)
+    t_drag = np.interp(w, ds, dtq)
+    worst, _ = _near_sweep(ft, w, t, t_drag, t_full)            # jumps
+    assert worst == 0.0
+    order = np.lexsort((t, np.round(w, 1)))                      # small moves at one speed
+    worst, hits = _near_sweep(ft, w[order], t[order], t_drag[order], t_full[order])
+    assert worst == 0.0
+    if ft.scalars[fl.S_HAS_MAP] != 0.0:
+        assert hits > 0                                          # the hint is used
+
+
 def test_no_reference_counting_in_the_loop(generic_map_engine):
     """The compiled loop over fuel_rate has no NRT incref/decref left: numba pruned them all
     (each one left is an atomic operation per call on every array of the tables)."""

@@ -563,6 +563,30 @@ def fuel_rate_at(ft, speed_radps, torque_nm, t_drag, t_full):
     return (rate if ft.scalars[S_HAS_MAP] != 0.0 else w_rate), outside
 
 
+@_inl
+def fuel_rate_near(ft, speed_radps, torque_nm, t_drag, t_full, hint):
+    """:func:`fuel_rate_at` for a caller trying many torques at one speed, and the triangle
+    the point lies in (-1 where it lies in none, or on the drag curve): triangle ``hint``
+    is tried first, and taken when the point lies inside it by more than round-off (its
+    smallest barycentric coordinate above 1e-6), where :func:`locate` would find that
+    triangle too (no other triangle holds a point inside it); otherwise :func:`locate` as
+    :func:`fuel_rate_at` does. The same rate [g/s] as :func:`fuel_rate_at`; not for points
+    above the full load (returns what :func:`fuel_rate_at` does there, without the hint).
+    """
+    if not ((ft.scalars[S_HAS_MAP] != 0.0) & (speed_radps > 0.0) & (torque_nm > t_drag)
+            & (torque_nm <= t_full)):             # (NaN anywhere: fuel_rate_at's rules)
+        return fuel_rate_at(ft, speed_radps, torque_nm, t_drag, t_full)[0], -1
+    n = speed_radps * RADPS_TO_RPM
+    if hint >= 0:
+        cmin, _ = _barycentric_min_max(ft, hint, torque_nm, n)
+        if cmin > 1e-6:
+            return plane_value(ft, hint, torque_nm, n), hint
+    k = locate(ft, torque_nm, n, INSIDE_TOL)
+    if k < 0:
+        return clamped_fuel_rate(ft, n, torque_nm)[0], -1
+    return plane_value(ft, k, torque_nm, n), k
+
+
 @numba.njit(cache=True)
 def fuel_rate_array(ft, speed_radps, torque_nm):
     """:func:`fuel_rate` over 1-D arrays of the same length.

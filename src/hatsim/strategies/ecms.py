@@ -25,7 +25,7 @@ import numpy as np
 
 from hatsim.errors import HatsimInputError, is_number
 from hatsim.physics import battery as bp
-from hatsim.physics.fuel_lookup import fuel_rate_array, fuel_rate_at
+from hatsim.physics.fuel_lookup import fuel_rate_array, fuel_rate_near
 from hatsim.sim.components import eaxle
 from hatsim.sim.components.brakes import RET_NONE, retarder_step
 from hatsim.sim.components.driver import MODE_DRIVE
@@ -38,12 +38,15 @@ from hatsim.strategies.base import Strategy, StrategyData, decision, register
 
 
 @inline
-def equivalent_rate(p, tb, t_ret, step, state, s, penalty, f3, w, t_full, t_drag, t_extra,
-                    v_oc, cells):
-    """J(F3) = fuel rate + s x store power [g/s] at the e-axle force f3 [N] (see the module
-    docstring), in the present gear at the engine speed ``w`` whose full-load and drag
-    torques are ``t_full`` and ``t_drag`` and whose auxiliaries and flywheel take
-    ``t_extra`` [N m]; ``v_oc`` the battery's OCV at its SOC [V]. Where the engine cannot
+def equivalent_rate(p, tb, t_ret, step, state, s, penalty, f3, w, t_full, t_drag, t_extra, v_oc,
+                    r_dis, r_chg, cells, hint):
+    """(J(F3), triangle): J = fuel rate + s x store power [g/s] at the e-axle force f3 [N]
+    (see the module docstring), in the present gear at the engine speed ``w`` whose
+    full-load and drag torques are ``t_full`` and ``t_drag`` and whose auxiliaries and
+    flywheel take ``t_extra`` [N m]; ``v_oc`` the battery's OCV and ``r_dis``, ``r_chg`` its
+    resistances at its SOC [V, ohm]; the fuel map's triangle of the last point tried
+    ``hint`` and that of this one (:func:`hatsim.physics.fuel_lookup.fuel_rate_near`: the
+    candidates of a step lie close together). Where the engine cannot
     give the rest (beyond its full load) J is ``penalty`` [g/s per N m] times one plus the
     torque it lacks, so that of two forces the engine cannot follow the one it is nearer to
     following wins. Below its drag the engine sits on it (the brakes take the rest)."""
@@ -60,17 +63,17 @@ def equivalent_rate(p, tb, t_ret, step, state, s, penalty, f3, w, t_full, t_drag
                            t_ax_in + t_ret[gb.ratios.size]) + t_ret[gear]
     t_e = max(t_in + t_extra, t_drag)
     if t_e > t_full:
-        return penalty * (1.0 + t_e - t_full)
-    fuel, outside = fuel_rate_at(tb.fuel, w, t_e, t_drag, t_full)
+        return penalty * (1.0 + t_e - t_full), hint
+    fuel, hint = fuel_rate_near(tb.fuel, w, t_e, t_drag, t_full, hint)
     p_shaft, p_lem, p_el, t_m, w_m = eaxle.powers(p, tb, f3, v)
     p_term = p_el + p.battery.aux_power_w
     chem = p_term
     if p.battery.on > 0:
         # I = 2 P / (OCV + sqrt(OCV^2 - 4 R P)) (physics.battery.current_from_power)
-        r = bp.resistance(tb.battery, state.battery.soc, p_term > 0.0)
+        r = r_dis if p_term > 0.0 else r_chg
         current = 2.0 * p_term / (v_oc + np.sqrt(max(v_oc * v_oc - 4.0 * r * p_term, 0.0)))
         chem = v_oc * current
-    return fuel + s * chem
+    return fuel + s * chem, hint
 
 
 GOLDEN = 0.6180339887498949
@@ -99,7 +102,7 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
         s = 0.0
     pen = sdata[E_PENALTY]
     # what does not depend on the force: the engine's speed in its gear, its curves there,
-    # the auxiliaries' and the flywheel's torque, the battery's OCV
+    # the auxiliaries' and the flywheel's torque, the battery's OCV and resistances
     gear = state.gearbox.gear
     en = tb.engine
     ratio = gb.ratios[gear]
@@ -108,38 +111,44 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
     t_drag = curve_torque(w, en.drag_speed_radps, en.drag_torque_nm)
     kr = p.gearbox.axle_ratio * ratio / p.axles.radius2_m
     t_extra = p.engine.aux_power_w / w + p.engine.inertia_kgm2 * kr * step.accel_cmd_mps2
-    v_oc = bp.ocv(tb.battery, soc) if p.battery.on > 0 else 0.0
+    v_oc = r_dis = r_chg = 0.0
+    if p.battery.on > 0:
+        v_oc = bp.ocv(tb.battery, soc)
+        r_dis = bp.resistance(tb.battery, soc, True)
+        r_chg = bp.resistance(tb.battery, soc, False)
     w_ax = v / p.axles.radius2_m * p.gearbox.axle_ratio
     ia, ua = grid_cell_clamped(gb.axle_speed_radps, w_ax)
     ig, ug = grid_cell_clamped(gb.gear_speed_radps, w_ax * ratio)
     cells = (ia, ua, ig, ug)
+    k = -1
     a = step.f3_min_n
     b = step.f3_max_n
     x1 = b - GOLDEN * (b - a)
     x2 = a + GOLDEN * (b - a)
-    j1 = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full, t_drag, t_extra,
-                         v_oc, cells)
-    j2 = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full, t_drag, t_extra,
-                         v_oc, cells)
+    j1, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full,
+                            t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
+    j2, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full,
+                            t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
     for _ in range(int(sdata[E_N_CAND]) - 2):
         if j1 <= j2:
             b = x2
             x2 = x1
             j2 = j1
             x1 = b - GOLDEN * (b - a)
-            j1 = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full, t_drag,
-                                 t_extra, v_oc, cells)
+            j1, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full,
+                                    t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
         else:
             a = x1
             x1 = x2
             j1 = j2
             x2 = a + GOLDEN * (b - a)
-            j2 = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full, t_drag,
-                                 t_extra, v_oc, cells)
+            j2, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full,
+                                    t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
     best_f = x1 if j1 <= j2 else x2
     best_j = min(j1, j2)
-    if equivalent_rate(p, tb, t_ret, step, state, s, pen, 0.0, w, t_full, t_drag, t_extra,
-                       v_oc, cells) <= best_j:
+    j0, _ = equivalent_rate(p, tb, t_ret, step, state, s, pen, 0.0, w, t_full, t_drag, t_extra,
+                            v_oc, r_dis, r_chg, cells, k)
+    if j0 <= best_j:
         return 0.0
     return best_f
 
