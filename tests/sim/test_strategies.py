@@ -149,3 +149,81 @@ def test_registry_errors():
             decide = staticmethod(lambda *a: 0.0)
     assert "test_bad" not in STRATEGIES
     assert {"none", "paper", "plan"} <= set(STRATEGIES)
+
+
+def _fresh(code: str) -> str:
+    """What a fresh interpreter prints after ``code``."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                       text=True, timeout=900, check=True)
+    return p.stdout.strip().splitlines()[-1]
+
+
+def test_importing_the_registry_loads_no_compiled_decision():
+    # a VECTO run uses `none` only: importing the registry must not load every strategy's
+    # machine code from numba's cache (it lists names and classes all the same)
+    import json
+
+    out = json.loads(_fresh("""
+        import inspect, json
+        from hatsim.strategies import STRATEGIES
+        from hatsim.strategies.base import Decision
+        print(json.dumps({n: [type(inspect.getattr_static(c, "decide")).__name__,
+                              inspect.getattr_static(c, "decide").loaded]
+                          for n, c in STRATEGIES.items()}))
+    """))
+    assert {"none", "conventional", "paper", "plan", "rules", "kingpin", "ecms",
+            "dp"} <= set(out)
+    assert all(kind == "Decision" and not loaded for kind, loaded in out.values()), out
+
+
+def test_a_run_loads_its_own_strategy_s_decision_only():
+    import json
+
+    out = json.loads(_fresh("""
+        import inspect, json
+        import numpy as np
+        from hatsim import Route, preset, simulate
+        from hatsim.strategies import STRATEGIES
+        route = Route.from_grade(np.array([0.0, 500.0, 1000.0]), np.array([0.0, 0.02, 0.0]))
+        loaded = {}
+        for name in ("none", "paper"):
+            simulate(preset("eu-40t-etrailer"), route, name, {"cruise_speed_mps": 15.0})
+            loaded[name] = sorted(n for n, c in STRATEGIES.items()
+                                  if inspect.getattr_static(c, "decide").loaded)
+        print(json.dumps(loaded))
+    """))
+    # `none` gives no force; the loop still takes the base class's no-force decision
+    assert out["none"] == ["conventional", "none"]
+    assert out["paper"] == ["conventional", "none", "paper"]
+
+
+def test_a_decision_compiles_on_first_use_and_reads_as_the_compiled_function():
+    import pickle
+
+    from hatsim.sim.signatures import DECIDE_SIG
+    from hatsim.strategies import is_decision
+    from hatsim.strategies.base import Decision
+
+    def _half(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
+        return 0.5 * sdata[0]
+
+    d = decision(_half)
+    assert isinstance(d, Decision) and not d.loaded and d.__name__ == "_half"
+    assert is_decision(d) and not d.loaded          # asking does not load it
+
+    @register
+    class Half(Strategy):
+        name = "test_half"
+        decide = d
+
+    assert not d.loaded                              # nor does registering
+    f = Half.decide
+    assert d.loaded and tuple(DECIDE_SIG.args) in [tuple(s) for s in f.signatures]
+    assert Half().decide is f                        # not bound as a method
+    assert is_decision(f)
+    # pickled by reference, as functions are (a strategy class travels to a sweep's workers)
+    assert pickle.loads(pickle.dumps(_push_uphill)) is _push_uphill
+    STRATEGIES.pop("test_half")

@@ -22,6 +22,10 @@ A strategy is a subclass of :class:`Strategy`:
   instead of accelerating the truck faster than planned.
   Because the decision is called through a function pointer of that fixed type, the loop
   is compiled once for every strategy, including ones defined outside hatsim.
+  :func:`decision` compiles lazily: the machine code is loaded from numba's cache (or
+  compiled) the first time the decision is called or read from its class
+  (``Strategy.decide``), not when the module defining it is imported, so importing the
+  registry costs no strategy's code and a run loads only its own strategy's.
 - ``acts``: False for a strategy whose e-axle never gives force (the loop then does not
   call it).
 
@@ -47,26 +51,83 @@ A strategy in a user's file::
 
 from __future__ import annotations
 
+import functools
 import inspect
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from hatsim.errors import HatsimInputError
-from hatsim.sim.signatures import DECIDE_SIG
 
 
-def decision(fn):
-    """Compile ``fn`` as a strategy's per-step decision (signature
-    :data:`hatsim.sim.signatures.DECIDE_SIG`, cached)."""
-    return njit(DECIDE_SIG, cache=True)(fn)
+class Decision:
+    """A strategy's per-step decision, compiled for :data:`hatsim.sim.signatures.DECIDE_SIG`
+    (numba ``njit`` with ``cache=True``) the first time it is needed.
+
+    Read from a class (``Strategy.decide``, as the simulator does) or from an instance, it
+    gives the compiled function (a numba dispatcher) itself, never a bound method; called,
+    it calls that. :attr:`py_func` is the plain Python function.
+    """
+
+    def __init__(self, fn):
+        if not callable(fn):
+            raise TypeError("decision() takes a function")
+        self.py_func = fn
+        self._compiled = None
+        self._lock = threading.Lock()
+        functools.update_wrapper(self, fn)
+
+    @property
+    def loaded(self) -> bool:
+        """Whether the machine code is loaded (from numba's cache or compiled) already."""
+        return self._compiled is not None
+
+    def compiled(self):
+        """The numba dispatcher, compiled (or loaded from numba's cache) on the first call."""
+        if self._compiled is None:
+            with self._lock:
+                if self._compiled is None:
+                    from numba import njit
+
+                    from hatsim.sim.signatures import DECIDE_SIG
+
+                    self._compiled = njit(DECIDE_SIG, cache=True)(self.py_func)
+        return self._compiled
+
+    def __get__(self, obj, objtype=None):
+        return self.compiled()
+
+    def __call__(self, *args):
+        return self.compiled()(*args)
+
+    def __reduce__(self):
+        # by reference, as a function is: the module's name for it is this object
+        return self.__qualname__
+
+    def __repr__(self) -> str:
+        state = "loaded" if self.loaded else "not loaded yet"
+        return f"<decision {self.py_func.__module__}.{self.py_func.__qualname__} ({state})>"
+
+
+def decision(fn) -> Decision:
+    """Make ``fn`` a strategy's per-step decision (signature
+    :data:`hatsim.sim.signatures.DECIDE_SIG`): compiled, or loaded from numba's cache, on
+    its first use (see :class:`Decision`)."""
+    return Decision(fn)
 
 
 def is_decision(fn) -> bool:
-    """True when ``fn`` is compiled for :data:`hatsim.sim.signatures.DECIDE_SIG`."""
+    """True when ``fn`` is a :func:`decision` or a function compiled for
+    :data:`hatsim.sim.signatures.DECIDE_SIG` (a decision is not loaded by asking)."""
+    if isinstance(fn, Decision):
+        return True
     sigs = getattr(fn, "signatures", None)
-    return bool(sigs) and tuple(DECIDE_SIG.args) in [tuple(s) for s in sigs]
+    if not sigs:
+        return False
+    from hatsim.sim.signatures import DECIDE_SIG
+
+    return tuple(DECIDE_SIG.args) in [tuple(s) for s in sigs]
 
 
 @decision
@@ -186,7 +247,8 @@ def register(cls: type[Strategy]) -> type[Strategy]:
         raise TypeError("register() takes a Strategy subclass")
     if not isinstance(cls.name, str) or not cls.name:
         raise TypeError(f"strategy class {cls.__name__} needs a name")
-    if cls.acts and not is_decision(cls.decide):
+    # the attribute as stored: reading it through the class would load the decision
+    if cls.acts and not is_decision(inspect.getattr_static(cls, "decide")):
         raise TypeError(f"strategy {cls.name!r}: decide must be compiled with "
                         "hatsim.strategies.decision")
     STRATEGIES[cls.name] = cls
