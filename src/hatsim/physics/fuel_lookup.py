@@ -52,6 +52,7 @@ from functools import lru_cache
 import numba
 import numpy as np
 
+from hatsim.physics.driveline import _single_threaded_blas
 from hatsim.physics.engine import (EDGE_TOLERANCE, RADPS_TO_RPM, FuelMap, curve_torque,
                                    engine_curves)
 from hatsim.vehicle import J_PER_KWH, RPM_TO_RADPS, Engine
@@ -211,7 +212,11 @@ def _map_tables(fm: FuelMap):
     box_lo = np.asarray(tri.min_bound, dtype=float)
     box_hi = np.asarray(tri.max_bound, dtype=float)
     (n_ax, inv), start, cells = _grid(tri, box_lo, box_hi)
-    tr = tri.transform                                        # (k, 3, 2)
+    # scipy computes the transform on first access with one tiny LAPACK solve a triangle;
+    # with OpenBLAS's threads on (and spinning) that took 2.4 s instead of 1 ms on two busy
+    # cores. One thread gives the same bytes.
+    with _single_threaded_blas():
+        tr = tri.transform                                    # (k, 3, 2)
     transform = np.column_stack([tr[:, 0, 0], tr[:, 0, 1], tr[:, 1, 0], tr[:, 1, 1],
                                  tr[:, 2, 0], tr[:, 2, 1]])
     e = tri.points[tri.convex_hull]                           # (edges, 2 ends, (torque, rpm))
