@@ -269,11 +269,20 @@ def _build_tables(engine: Engine) -> FuelTables:
 
 @lru_cache(maxsize=32)
 def _tables_cached(engine_json: str) -> FuelTables:
-    return _build_tables(Engine.model_validate_json(engine_json))
+    from hatsim._table_cache import cached_arrays
+
+    names = tuple(name for name, _, _ in FUEL_TABLES)
+    arrays = cached_arrays(
+        "fuel", engine_json,
+        lambda: _build_tables(Engine.model_validate_json(engine_json))._asdict(), names)
+    return FuelTables(**{name: _readonly(arrays[name], dtype, ndim)
+                         for name, dtype, ndim in FUEL_TABLES})
 
 
 def fuel_tables(engine: Engine) -> FuelTables:
-    """The arrays :func:`fuel_rate` needs for ``engine`` (cached per engine, read-only).
+    """The arrays :func:`fuel_rate` needs for ``engine`` (cached per engine, in memory and on
+    disk (:mod:`hatsim._table_cache`: a later process loads the same bytes instead of
+    triangulating the map again), read-only).
 
     With a ``fuel_map``: its triangulation as :meth:`FuelMap.from_engine
     <hatsim.physics.engine.FuelMap.from_engine>` builds it (in (torque [N m], speed [rpm]),

@@ -62,13 +62,30 @@ def effective_driveline(truck: Truck, options: SimOptions) -> Driveline:
     return dlin
 
 
-@lru_cache(maxsize=16)
-def _loss_tables(driveline_json: str, max_rpm: float, tmax: float, dmax: float):
-    """Gear and axle loss tables of a driveline (read-only, cached: studies that simulate one
-    truck many times build them once; on a VECTO truck they cost ~35 ms)."""
+_LOSS_TABLE_NAMES = tuple(f"{t}_{f}" for t in ("gear", "axle") for f in dl.LossTables._fields)
+
+
+def _build_loss_tables(driveline_json: str, max_rpm: float, tmax: float, dmax: float) -> dict:
     dlin = Driveline.model_validate_json(driveline_json)
     gt = dl.gear_tables(dlin, max_rpm, tmax, dmax)
     at = dl.axle_table(dlin, max_rpm, tmax, dmax)
+    return {**{f"gear_{f}": a for f, a in zip(dl.LossTables._fields, gt)},
+            **{f"axle_{f}": a for f, a in zip(dl.LossTables._fields, at)}}
+
+
+@lru_cache(maxsize=16)
+def _loss_tables(driveline_json: str, max_rpm: float, tmax: float, dmax: float):
+    """Gear and axle loss tables of a driveline (read-only, cached: studies that simulate one
+    truck many times build them once; on disk too (:mod:`hatsim._table_cache`), so that a
+    later process reads them instead of triangulating the loss maps again)."""
+    from hatsim._table_cache import cached_arrays
+
+    inputs = " ".join([driveline_json, *(float(x).hex() for x in (max_rpm, tmax, dmax))])
+    arrays = cached_arrays("loss", inputs,
+                           lambda: _build_loss_tables(driveline_json, max_rpm, tmax, dmax),
+                           _LOSS_TABLE_NAMES)
+    gt, at = (dl.LossTables(*(arrays[f"{t}_{f}"] for f in dl.LossTables._fields))
+              for t in ("gear", "axle"))
     for t in (gt, at):
         for a in t:
             a.setflags(write=False)
