@@ -15,13 +15,15 @@ from hatsim.cli import main
 HEAVY = ("pandas", "matplotlib", "numba", "llvmlite", "scipy", "pyarrow")
 
 
-def _imported_by(args: list[str]) -> set[str]:
-    """The top-level packages a fresh interpreter has loaded after `hatsim ARGS`."""
+def _imported_by(args: list[str], full: bool = False) -> set[str]:
+    """The top-level packages (``full``: all modules) a fresh interpreter has loaded after
+    `hatsim ARGS`."""
+    name = "m" if full else "m.split('.')[0]"
     code = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n"
-            "    pass\nprint(' '.join(sorted({m.split('.')[0] for m in sys.modules})))" % args)
+            "    pass\nprint(' '.join(sorted({%s for m in sys.modules})))" % (args, name))
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=300, check=True)
-    return set(p.stdout.split()[-1000:])
+    return set(p.stdout.splitlines()[-1].split())
 
 
 def test_help_imports_no_numerical_library():
@@ -32,6 +34,12 @@ def test_help_imports_no_numerical_library():
 def test_presets_imports_no_data_frame_plotting_or_compiler():
     mods = _imported_by(["presets"])
     assert not mods & set(HEAVY), mods & set(HEAVY)
+    # nor the triangulation's helpers: the ratings need no map read
+    assert "threadpoolctl" not in mods
+    full = _imported_by(["presets"], full=True)
+    unneeded = {"hatsim.physics.driveline", "hatsim.physics.fuel_lookup", "hatsim.sim",
+                "hatsim.strategies", "hatsim.io.export"}
+    assert not full & unneeded, full & unneeded
 
 
 def test_presets_lists_every_preset_with_its_ratings(capsys):

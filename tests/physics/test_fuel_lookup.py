@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from hatsim.physics import engine as eng
 from hatsim.physics import fuel_lookup as fl
+from hatsim.physics.driveline import hull_range
 from hatsim.vehicle import generic_engine
 
 RPM = np.pi / 30.0
@@ -285,7 +286,7 @@ def test_synthetic_map_dense():
     # the sliver rule is exercised: somewhere the full-load curve lies below the map's top
     fm = eng.FuelMap.from_engine(engine)
     ws = np.linspace(600, 2000, 200) * RPM
-    _, hi = eng.hull_range(fm._tri, ws / RPM, axis=0)
+    _, hi = hull_range(fm._tri, ws / RPM, axis=0)
     assert np.any(eng.full_load_torque(engine, ws) < hi - 1.0)
 
 
@@ -395,7 +396,7 @@ def test_hull_torque_range_equals_hull_range(generic_map_engine):
     ft = fl.fuel_tables(generic_map_engine)
     fm = eng.FuelMap.from_engine(generic_map_engine)
     n = np.r_[np.linspace(560, 2100, 1001), np.asarray(eng.GENERIC_MAP_SPEEDS_RPM)]
-    lo, hi = eng.hull_range(fm._tri, n, axis=0)
+    lo, hi = hull_range(fm._tri, n, axis=0)
     got = np.array([fl.hull_torque_range(ft, x) for x in n])
     np.testing.assert_array_equal(got[:, 0], lo)
     np.testing.assert_array_equal(got[:, 1], hi)

@@ -31,7 +31,6 @@ from typing import NamedTuple
 
 import numpy as np
 from hatsim._jit import register_jitable
-from threadpoolctl import ThreadpoolController
 
 from hatsim.errors import HatsimInputError
 from hatsim.vehicle import RPM_TO_RADPS
@@ -176,6 +175,8 @@ def _single_threaded_blas():
     """
     global _BLAS
     if _BLAS is None:
+        from threadpoolctl import ThreadpoolController   # here: only triangulations need it
+
         _BLAS = ThreadpoolController()
     return _BLAS.limit(limits=1, user_api="blas")
 

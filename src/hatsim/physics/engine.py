@@ -30,7 +30,6 @@ from typing import NamedTuple
 import numpy as np
 
 from hatsim.errors import HatsimInputError
-from hatsim.physics.driveline import delaunay_linear, hull_range
 from hatsim.vehicle import (GENERIC_DRAG, GENERIC_FULL_LOAD, J_PER_KWH, RPM_TO_RADPS,  # noqa: F401
                             Engine, generic_engine)
 
@@ -307,6 +306,8 @@ class FuelMap:
         return _as_output(lo), _as_output(hi)
 
     def _range_at_rpm(self, n_rpm):
+        from hatsim.physics.driveline import hull_range   # here: a preset needs none
+
         lo, hi = hull_range(self._tri, n_rpm, axis=0)
         if self._full is not None:
             hi = np.minimum(hi, curve_torque(n_rpm * RPM_TO_RADPS, *self._full))
@@ -329,6 +330,8 @@ class FuelMap:
         FuelLookup
             ``rate_g_per_s`` [g/s] and ``out_of_map`` (see the class notes for the rules).
         """
+        from hatsim.physics.driveline import delaunay_linear
+
         w, t = np.broadcast_arrays(np.asarray(speed_radps, dtype=float),
                                    np.asarray(torque_nm, dtype=float))
         shape = w.shape
