@@ -52,8 +52,13 @@ def _run(tmp_path, *extra, terminal: bool) -> tuple[int, bytes]:
     """`hatsim run` with stderr on a pseudo-terminal or a pipe; what stderr received."""
     sc = tmp_path / "s.toml"
     sc.write_text(SCENARIO)
-    args = [sys.executable, "-m", "hatsim.cli", "run", str(sc), "--out", str(tmp_path / "o"),
-            "--no-figure", *extra]
+    return _hatsim(["run", str(sc), "--out", str(tmp_path / "o"), "--no-figure", *extra],
+                   terminal=terminal)
+
+
+def _hatsim(cli_args: list[str], terminal: bool) -> tuple[int, bytes]:
+    """`hatsim CLI_ARGS` with stderr on a pseudo-terminal or a pipe; what stderr received."""
+    args = [sys.executable, "-m", "hatsim.cli", *cli_args]
     env = dict(os.environ, HATSIM_PROGRESS_DELAY_S="0")      # the bar from the start
     if not terminal:
         p = subprocess.run(args, capture_output=True, env=env, timeout=600)
@@ -91,4 +96,24 @@ def test_no_bar_when_piped_or_quiet(tmp_path):
     code, err = _run(tmp_path, terminal=False)
     assert code == 0 and err == b""
     code, err = _run(tmp_path, "--quiet", terminal=True)
+    assert code == 0 and b"hatsim:" not in err and b"\x1b[" not in err
+
+
+def _vecto_args(vecto_dir, *extra) -> list[str]:
+    return ["vecto", str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"), "--cycle",
+            str(vecto_dir / "cycles" / "Regional_Delivery.vdri"), "--loading", "reference",
+            *extra]
+
+
+def test_vecto_shows_the_same_bar_on_a_terminal(vecto_dir):
+    code, err = _hatsim(_vecto_args(vecto_dir), terminal=True)
+    assert code == 0
+    assert b"hatsim: " in err and "\u2501".encode() in err
+    assert any(p in err for p in (b"reading the job and the cycle", b"simulating"))
+
+
+def test_vecto_has_no_bar_when_piped_or_quiet(vecto_dir):
+    code, err = _hatsim(_vecto_args(vecto_dir), terminal=False)
+    assert code == 0 and err == b""
+    code, err = _hatsim(_vecto_args(vecto_dir, "--quiet"), terminal=True)
     assert code == 0 and b"hatsim:" not in err and b"\x1b[" not in err

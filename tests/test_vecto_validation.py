@@ -204,3 +204,37 @@ def test_clutch_slips_to_drive_only_at_launches(vecto_dir):
     assert driving_slip.any()                                  # launches do slip
     assert df.loc[driving_slip, "speed_mps"].max() < 3.0       # measured 2.0 m/s
     assert df.loc[driving_slip, "dt_s"].sum() < 15.0           # measured 7 s (was 40 s)
+
+
+def test_cli_vecto_out_writes_the_report_as_run_does(vecto_dir, tmp_path, capsys):
+    import hashlib
+
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    args = ["vecto", str(job), "--cycle", str(vecto_dir / "cycles" / "Regional_Delivery.vdri"),
+            "--loading", "reference"]
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as ei:
+        main(args + ["--out", str(out), "--json"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    names = {p.name for p in out.iterdir()}
+    assert {"timeseries.parquet", "timeseries.csv", "kpis.json", "timeseries.png",
+            "report.html", "speed.png", "elevation.png", "power.png", "fuel.png",
+            "axle_loads.png"} <= names
+    assert "soc.png" not in names                   # a conventional truck: no battery
+    assert json.loads((out / "kpis.json").read_text())["fc_map_g_per_km"] == k["fc_map_g_per_km"]
+    html = (out / "report.html").read_text(encoding="utf-8")
+    # the job file echoed back, its and its components' checksums, the figures embedded
+    assert hashlib.sha256(job.read_bytes()).hexdigest() in html
+    for f in ("40t_Long_Haul_Truck.vmap", "Regional_Delivery.vdri"):
+        assert f in html
+    assert "SavedInDeclMode" in html
+    assert html.count("data:image/png;base64,") == 5
+    # --no-figure: the time series and the KPIs only
+    bare = tmp_path / "bare"
+    with pytest.raises(SystemExit) as ei:
+        main(args + ["--out", str(bare), "--no-figure"])
+    assert ei.value.code == 0
+    assert {p.name for p in bare.iterdir()} == {"timeseries.parquet", "timeseries.csv",
+                                               "kpis.json"}
+    assert capsys.readouterr().out.rstrip().endswith(f"wrote {bare}/")

@@ -250,25 +250,54 @@ def vecto(
     loading_kg: Optional[float] = typer.Option(None, "--loading-kg", help="Payload [kg]."),
     mission: Optional[str] = typer.Option(None, help="Mission (default: from the cycle name)."),
     declaration: Optional[Path] = typer.Option(None, help="VECTO declaration tables folder."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the time series."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the time series, "
+                                       "kpis.json (the .vsum-like KPIs), the figures and "
+                                       "report.html."),
     json_out: bool = typer.Option(False, "--json", help="Print the .vsum-like KPIs as JSON."),
+    figure: bool = typer.Option(True, "--figure/--no-figure", help="With --out: write the "
+                                "figures (PNG) and report.html."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (there is none "
+                               "either when stderr is not a terminal)."),
 ):
-    """Run a VECTO job's truck as a conventional vehicle on a VECTO cycle (declaration mode)."""
-    from hatsim.io.export import dumps, timeseries_writers, write_atomically
-    from hatsim.vecto_run import run_vecto
+    """Run a VECTO job's truck as a conventional vehicle on a VECTO cycle (declaration mode).
+
+    With --out, writes timeseries.parquet, timeseries.csv and kpis.json, and (unless
+    --no-figure) the figures and report.html, a self-contained report (KPIs, figures, the
+    job file, the checksums of the job's files), as `hatsim run` does.
+    """
+    from hatsim.progress import Phases, wanted
 
     if loading is not None and loading not in ("empty", "reference", "full"):
         _fail(HatsimInputError(f"--loading = {loading!r}: allowed empty, reference, full"))
     if loading is not None and loading_kg is not None:
         _fail(HatsimInputError("give --loading or --loading-kg, not both"))
-    try:
-        res, k, vjob = run_vecto(job, cycle, loading, loading_kg, mission, declaration)
-        for note in vjob.notes:
-            typer.echo(f"hatsim: note: {note}", err=True)
-        if out is not None:
-            write_atomically(out, timeseries_writers(res.df, k))
-    except HatsimInputError as exc:
-        _fail(exc)
+    with Phases(2, wanted(quiet)) as phases:
+        phases.start("reading the job and the cycle")
+        from hatsim.io.export import dumps, timeseries_writers, write_atomically
+        from hatsim.vecto_run import load_vecto, simulate_vecto
+
+        try:
+            vjob = load_vecto(job, cycle, loading, loading_kg, mission, declaration)
+            for note in vjob.notes:
+                typer.echo(f"hatsim: note: {note}", err=True)
+            phases.start("simulating")
+            res, k = simulate_vecto(vjob)
+            if out is not None:
+                writers = timeseries_writers(res.df, k)
+                if figure:
+                    from hatsim.report.figures import timeseries_figure
+                    from hatsim.report.html import report_writers
+                    from hatsim.vecto_run import job_source
+
+                    title = f"{vjob.truck.name} on {cycle.name}"
+                    writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p,
+                                                                            title=title)
+                    writers.update(report_writers(res, title=title,
+                                                  scenario=job_source(vjob)))
+                phases.add(len(writers))
+                write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
+        except HatsimInputError as exc:
+            _fail(exc)
     _fail_if_incomplete(res, str(cycle), out)
     _note_fuel_map(res)
     if json_out:
@@ -277,7 +306,7 @@ def vecto(
         typer.echo(f"{k['mission']} {k['loading_kg']:.0f} kg: {k['distance_km']:.2f} km, "
                    f"{k['time_s']:.0f} s, FC-Map {k['fc_map_g_per_km']:.1f} g/km, "
                    f"FC-Final {k['fc_final_l_per_100km']:.2f} L/100km, "
-                   f"CO2 {k['co2_g_per_km']:.0f} g/km")
+                   f"CO2 {k['co2_g_per_km']:.0f} g/km" + (f"; wrote {out}/" if out else ""))
 
 
 @app.command()

@@ -18,6 +18,7 @@ are options of hatsim's own driver, gearbox and simulator, not a second simulato
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -67,16 +68,11 @@ def vsum_kpis(res: Result, job) -> dict:
     return out
 
 
-def run_vecto(job_path, cycle_path, loading: str | None = None,
-              loading_kg: float | None = None, mission: str | None = None,
-              declaration_dir=None, **option_overrides):
-    """Load the job (declaration mode) and simulate it on the cycle.
-
-    ``loading`` is 'empty', 'reference' (the default) or 'full'; ``loading_kg`` a payload
-    instead (not both). ``option_overrides`` are :class:`SimOptions` fields.
-
-    Returns ``(result, vsum_kpis, job)``.
-    """
+def load_vecto(job_path, cycle_path, loading: str | None = None,
+               loading_kg: float | None = None, mission: str | None = None,
+               declaration_dir=None):
+    """Load the job (declaration mode) with the cycle as its route: a
+    :class:`hatsim.io.vecto.VectoJob`. Arguments as for :func:`run_vecto`."""
     from hatsim.io.vecto import load_vecto_job
 
     for what, pth in (("job", job_path), ("cycle", cycle_path)):
@@ -95,14 +91,55 @@ def run_vecto(job_path, cycle_path, loading: str | None = None,
         except (TypeError, ValueError):
             raise HatsimInputError(f"loading_kg = {loading_kg!r} is not a number",
                                    source=str(job_path), field="loading_kg") from None
-    options = vecto_options(**option_overrides)
     if declaration_dir is None:
         declaration_dir = _find_declaration(job_path)
-    job = load_vecto_job(job_path, declaration_dir, mission=mission, loading=loading,
-                         loading_kg=loading_kg, cycle_path=cycle_path, rrc_per_axle=False)
+    return load_vecto_job(job_path, declaration_dir, mission=mission, loading=loading,
+                          loading_kg=loading_kg, cycle_path=cycle_path, rrc_per_axle=False)
+
+
+def simulate_vecto(job, options: SimOptions | None = None):
+    """Simulate a loaded job (:func:`load_vecto`) on its cycle with VECTO's driver and
+    ``options`` (default :func:`vecto_options`); returns ``(result, vsum_kpis)``."""
+    options = vecto_options() if options is None else options
     fuel = FuelSpec(VECTO_DIESEL.name, job.fuel_density_kg_per_l, job.co2_per_kg_fuel)
     res = simulate(job.truck, job.route, "none", vecto_driver(job), options, fuel=fuel)
-    return res, vsum_kpis(res, job), job
+    return res, vsum_kpis(res, job)
+
+
+def run_vecto(job_path, cycle_path, loading: str | None = None,
+              loading_kg: float | None = None, mission: str | None = None,
+              declaration_dir=None, **option_overrides):
+    """Load the job (declaration mode) and simulate it on the cycle.
+
+    ``loading`` is 'empty', 'reference' (the default) or 'full'; ``loading_kg`` a payload
+    instead (not both). ``option_overrides`` are :class:`SimOptions` fields.
+
+    Returns ``(result, vsum_kpis, job)``.
+    """
+    options = vecto_options(**option_overrides)
+    job = load_vecto(job_path, cycle_path, loading, loading_kg, mission, declaration_dir)
+    res, kpis = simulate_vecto(job, options)
+    return res, kpis, job
+
+
+@dataclass(frozen=True)
+class JobSource:
+    """What the HTML report echoes of a VECTO run (in place of a scenario): the job file's
+    text (``source``) and the checksums of every file listed in ``inputs``."""
+
+    source: str
+    inputs: tuple[Path, ...]
+
+
+def job_source(job) -> JobSource:
+    """The job file and the component files it read (vehicle, engine, gearbox, full-load
+    curve, fuel map, axle loss map, acceleration limits, cycle), for the report."""
+    files = [Path(job.job_path).resolve()]
+    for p in job.files.values():
+        p = Path(p).resolve()
+        if p not in files and p.is_file():
+            files.append(p)
+    return JobSource(source=str(job.job_path), inputs=tuple(files))
 
 
 def _find_declaration(job_path: Path) -> Path:

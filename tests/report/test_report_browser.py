@@ -212,3 +212,23 @@ def test_compare_report_has_the_runs_side_by_side(browser, tmp_path):
     cells = tables["comparison"]["cells"]
     assert fmt(table["rules"]["saving_pct"]) in cells
     assert fmt(table["conventional"]["fuel_l_per_100km"]) in cells
+
+
+def test_vecto_report_renders_tables_images_and_the_job(browser, tmp_path, vecto_dir):
+    import hashlib
+
+    from hatsim.report.html import fmt
+
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    out = tmp_path / "out"
+    p = _run_cli("vecto", job, "--cycle", vecto_dir / "cycles" / "Regional_Delivery.vdri",
+                 "--loading", "reference", "--out", out)
+    assert p.returncode == 0, p.stderr
+    run_kpis = json.loads((out / "kpis.json").read_text())
+    page = _render(browser, out / "report.html")
+    _assert_images_render(page, ["speed", "elevation", "power", "fuel", "axle_loads"])
+    assert page["requests"] == []
+    tables = {t["cls"]: t for t in page["tables"]}
+    assert fmt(run_kpis["distance_km"]) in tables["kpis summary"]["cells"]
+    assert hashlib.sha256(job.read_bytes()).hexdigest() in page["text"]
+    assert "40t_Long_Haul_Truck.vmap" in page["text"] and "SavedInDeclMode" in page["text"]
