@@ -3,8 +3,9 @@
 ``cli_help_seconds``: ``hatsim --help``; ``cli_presets_seconds``: ``hatsim presets``;
 ``cli_vecto_seconds_regional_delivery``: ``hatsim vecto`` on VECTO's 40 t truck and the
 Regional Delivery cycle (reference load), where ``../shared/data/vecto`` (or
-``$HATSIM_SHARED/data/vecto``) holds them, after one warm-up run so that numba's cache is
-warm. Each is timed with ``time.perf_counter`` around ``subprocess.run`` of the installed
+``$HATSIM_SHARED/data/vecto``) holds them, after one warm-up run so that numba's cache and
+hatsim's table cache (:mod:`hatsim._table_cache`: the fuel and loss tables) are warm, as
+they are for a user's second run. Each is timed with ``time.perf_counter`` around ``subprocess.run`` of the installed
 console script: start-up, imports, work and exit, as a user waits for them.
 """
 
