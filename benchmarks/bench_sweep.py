@@ -9,8 +9,9 @@ the compiled loop in each, building every point's scenario, the runs, their conv
 baseline (one per worker), and writing the Parquet parts and the CSV (no figures).
 ``sweep_speedup_2w`` is the ratio. ``HATSIM_BENCH_SWEEP_POINTS`` changes the number of
 points. The machine's other load shows in these figures: each line also gives the mean wall
-and CPU time of a point in the workers (their ratio is the share of a core a worker got)
-and the 1-minute load average as it started and as it ended; run it on a quiet machine
+and CPU time of a point in the workers (their ratio is the share of a core a worker got),
+the CPU seconds of the calling process itself (scheduling, writing; it shares the cores with
+the workers) and the 1-minute load average as it started and as it ended; run it on a quiet machine
 (on this 2-core machine a load above about 1 at the start means another process holds a
 core, and the 2-worker figure then measures that, not the sweep).
 """
@@ -65,10 +66,12 @@ def main() -> None:
         rates = {}
         for workers in (1, 2):
             load0 = os.getloadavg()[0]
+            cpu0 = time.process_time()
             t0 = time.perf_counter()
             df = sweep(tmp / "sweep.toml", tmp / f"out{workers}", workers=workers,
                        progress=False, figures=False)
             dt = time.perf_counter() - t0
+            parent_cpu = time.process_time() - cpu0
             ok = int((df["status"] == "ok").sum())
             rates[workers] = n / dt
             print(json.dumps({"name": f"sweep_points_per_second_{workers}w",
@@ -76,6 +79,7 @@ def main() -> None:
                               "seconds": round(dt, 2), "ok": ok,
                               "mean_point_s": round(float(df["run_s"].mean()), 4),
                               "mean_point_cpu_s": round(float(df["cpu_s"].mean()), 4),
+                              "parent_cpu_s": round(parent_cpu, 2),
                               "load_average_start": round(load0, 2),
                               "load_average": round(os.getloadavg()[0], 2)}))
         print(json.dumps({"name": "sweep_speedup_2w", "value": round(rates[2] / rates[1], 3),
