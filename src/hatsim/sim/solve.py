@@ -157,100 +157,120 @@ def solve(p, tb, st, sv, t_ret_in):
         # spin-up to the drive wheels' new slip (inside the solve, a function of the force).
         # The curve is read at the acceleration the step ends up with: the command, or what
         # the limit leaves (re-read until it settles)
-        # the engine's maximum speed: the step may end at most there in this gear (its
-        # full load ends there); what the command asks beyond is not given
-        v_gov = p.engine.max_speed_radps / kr * (1.0 - e2)
-        if not slipping and a_cmd > 0.0 and v + a_cmd * dt > v_gov:
-            a_gov = max((v_gov - v) / dt, 0.0)
-            f2_req -= m_in * (a_cmd - a_gov)
+        # the engine's maximum speed: its full load ends there, so the step may end at most
+        # there in this gear. The drive axle gives at most the force f_gov at which the
+        # gearbox input ends the step at that speed, the drive tyres' slip at that force
+        # counted (V_t = V/(1 - F/f_e) at the step's end, as the integration takes it);
+        # what the command asks beyond is not given
+        f_e = p.axles.slip_stiffness2 * max(n2, 1.0)
+        v_top = p.engine.max_speed_radps / kr          # wheels' tangential speed there
+        c_slip = v_top / f_e if slip_on else 0.0
+        f_gov = (v_top - v - (f3 - f_res) * dt / m_in) / (dt / m_in + c_slip)
+        if f2_req > f_gov:
+            a_gov = (f_gov + f3 - f_res) / m_in
+            f2_req = f_gov
             a_cmd = a_gov
             a_est = min(a_est, a_gov)
-        f_e = p.axles.slip_stiffness2 * max(n2, 1.0)
         f2_adh = p.axles.mu2 * n2
         t_in_req, t_ax_req = tractor_engine_side(p, gb, f2_req, v_t2, gear, t_ret_out,
                                                  t_ret_in)
-        # a slipping clutch locks within the step if the input reaches the engine's speed at
-        # the commanded acceleration; the engine then follows the input as with a closed
-        # clutch (its speed ahead of the input's at the start gives t_sync < 0). Should the
-        # limited acceleration not get there, the clutch keeps slipping (the engine ends at
-        # its own speed)
-        lock = slipping and (wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2) * kr
-                             >= w_e)
-        slip_c = 0.0
-        t_sync = 0.0
-        k_fly = 0.0
-        if not slipping or lock:
-            k_fly = kr / (1.0 - e2)
-            if slip_on:
-                slip_c = I_e * kr * max(v + a_cmd * dt, 0.0) / dt
-            t_sync = I_e * (w_gb0 - w_e) / dt
-        f2 = f2_req
-        t_in = t_in_req
-        t_ax_in = t_ax_req
-        t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2, f_e)
-        at_limit = 0                      # 1: full load, -1: drag
-        # first read at the acceleration the truck has had (up to the command): near full
-        # load that is what the limit gives, so one solve settles; a step the limit does not
-        # bind there is checked again at the command, where it ends
-        a_st = a_cmd if slipping else a_est
-        f_st = f2_req
-        t_full = 0.0
-        t_drag = 0.0
-        t_aux = 0.0
-        w_chk_prev = -1.0
-        w_gb1 = w_gb0
-        for it in range(5):
-            e_st = e2
-            if slip_on and (not slipping or lock):
-                e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2,
-                                           p.axles.slip_stiffness2), -0.5), 0.5)
-            w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
+        # a lock is judged at the commanded acceleration; where the limit leaves less and the
+        # input then does not reach the engine's speed, the clutch keeps slipping and the
+        # step is solved again so (the engine's flywheel gives nothing then: it does not
+        # slow down to the input's speed)
+        lock_ok = True
+        for _attempt in range(2):
+            # a slipping clutch locks within the step if the input reaches the engine's speed at
+            # the commanded acceleration; the engine then follows the input as with a closed
+            # clutch (its speed ahead of the input's at the start gives t_sync < 0). Should the
+            # limited acceleration not get there, the clutch keeps slipping (the engine ends at
+            # its own speed)
+            lock = lock_ok and slipping and (
+                wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2) * kr >= w_e)
+            slip_c = 0.0
+            t_sync = 0.0
+            k_fly = 0.0
             if not slipping or lock:
-                w_chk = 0.5 * (w_e + max(w_gb1, w_e if lock else 0.0))
-            else:
-                # slipping throughout: read at the engine's own speed; it runs up only with
-                # what the clutch leaves it
-                w_chk = w_e
-            if at_limit != 0 and abs(w_chk - w_chk_prev) <= 1e-5 * w_chk:
-                break                      # read where it was read: settled
-            w_chk_prev = w_chk
-            t_f = curve_torque(w_chk, fl_w, fl_t)
-            if w_chk > p.engine.max_speed_radps:
-                t_f = 0.0                  # the full-load curve ends at the maximum speed
-            if p.engine.pt1 > 0:
-                t_f = dynamic_full_load_torque(t_f, w_chk, st.engine.power_prev_w,
-                                               st.engine.dt_prev_s, en.pt1_speed_radps,
-                                               en.pt1_tau_s, p.engine.full_load_idle_power_w)
-            if at_limit != 0 and abs(t_f - t_full) <= 1e-4 * t_full:
-                break
-            t_full = t_f
-            t_drag = curve_torque(w_chk, dr_w, dr_t)
-            t_aux = p_aux / max(w_chk, 1.0)
-            t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req
-            if at_limit == 0:
-                if t_e > t_full:
-                    at_limit = 1
-                elif t_e < t_drag:
-                    at_limit = -1
-                elif a_st != a_cmd:
-                    a_st = a_cmd
-                    f_st = f2_req
-                    continue
+                k_fly = kr / (1.0 - e2)
+                if slip_on:
+                    slip_c = I_e * kr * max(v + a_cmd * dt, 0.0) / dt
+                t_sync = I_e * (w_gb0 - w_e) / dt
+            f2 = f2_req
+            t_in = t_in_req
+            t_ax_in = t_ax_req
+            t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2, f_e)
+            at_limit = 0                      # 1: full load, -1: drag
+            # first read at the acceleration the truck has had (up to the command): near full
+            # load that is what the limit gives, so one solve settles; a step the limit does not
+            # bind there is checked again at the command, where it ends
+            a_st = a_cmd if slipping else a_est
+            f_st = f2_req
+            t_full = 0.0
+            t_drag = 0.0
+            t_aux = 0.0
+            w_chk_prev = -1.0
+            w_gb1 = w_gb0
+            for it in range(5):
+                e_st = e2
+                if slip_on and (not slipping or lock):
+                    e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2,
+                                               p.axles.slip_stiffness2), -0.5), 0.5)
+                w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
+                if not slipping or lock:
+                    w_chk = 0.5 * (w_e + max(w_gb1, w_e if lock else 0.0))
                 else:
+                    # slipping throughout: read at the engine's own speed; it runs up only with
+                    # what the clutch leaves it
+                    w_chk = w_e
+                if at_limit != 0 and abs(w_chk - w_chk_prev) <= 1e-5 * w_chk:
+                    break                      # read where it was read: settled
+                w_chk_prev = w_chk
+                t_f = curve_torque(w_chk, fl_w, fl_t)
+                if w_chk > p.engine.max_speed_radps:
+                    t_f = 0.0                  # the full-load curve ends at the maximum speed
+                if p.engine.pt1 > 0:
+                    t_f = dynamic_full_load_torque(t_f, w_chk, st.engine.power_prev_w,
+                                                   st.engine.dt_prev_s, en.pt1_speed_radps,
+                                                   en.pt1_tau_s, p.engine.full_load_idle_power_w)
+                if at_limit != 0 and abs(t_f - t_full) <= 1e-4 * t_full:
                     break
-            t_lim = t_full if at_limit == 1 else t_drag
-            f2, t_in, t_ax_in = solve_engine_limit(p, gb, f2_req, t_e - t_lim,
-                                                   t_lim - t_aux - t_sync, I_e * k_fly,
-                                                   m_in, f3, f_res, v_t2, gear, t_ret_out,
-                                                   t_ret_in, slip_c, e2, f_e)
-            if at_limit == -1:
+                t_full = t_f
+                t_drag = curve_torque(w_chk, dr_w, dr_t)
+                t_aux = p_aux / max(w_chk, 1.0)
+                t_e = t_in_req + t_aux + I_e * k_fly * a_cmd + t_sync + t_spin_req
+                if at_limit == 0:
+                    if t_e > t_full:
+                        at_limit = 1
+                    elif t_e < t_drag:
+                        at_limit = -1
+                    elif a_st != a_cmd:
+                        a_st = a_cmd
+                        f_st = f2_req
+                        continue
+                    else:
+                        break
+                t_lim = t_full if at_limit == 1 else t_drag
+                f2, t_in, t_ax_in = solve_engine_limit(p, gb, f2_req, t_e - t_lim,
+                                                       t_lim - t_aux - t_sync, I_e * k_fly,
+                                                       m_in, f3, f_res, v_t2, gear, t_ret_out,
+                                                       t_ret_in, slip_c, e2, f_e)
+                if at_limit == -1:
+                    break
+                if f2 > f2_req:               # never more than the driver asks for
+                    f2 = f2_req
+                    t_in = t_in_req
+                    t_ax_in = t_ax_req
+                a_st = (f2 + f3 - f_res) / m_in
+                f_st = f2
+            if not lock or at_limit != 1:
                 break
-            if f2 > f2_req:               # never more than the driver asks for
-                f2 = f2_req
-                t_in = t_in_req
-                t_ax_in = t_ax_req
-            a_st = (f2 + f3 - f_res) / m_in
-            f_st = f2
+            e_fin = e2
+            if slip_on:
+                e_fin = min(max(linear_slip(f2, n2, p.axles.slip_stiffness2), -0.5), 0.5)
+            if wheel_tangential_speed(max(v + (f2 + f3 - f_res) / m_in * dt, 0.0),
+                                      e_fin) * kr >= w_e:
+                break
+            lock_ok = False
         # what a slipping clutch leaves the engine to run up towards the slip speed with
         slip_room = max(t_full - t_in - t_aux, 0.0)
         if at_limit != 0:
@@ -267,13 +287,21 @@ def solve(p, tb, st, sv, t_ret_in):
                 # and coasts back otherwise
                 back_brake = (p.driver.overspeed_brake > 0 and not sv.overspeed_ok
                               and v > vt + 1e-3 and mode != MODE_COAST)
+                # nor may coasting carry the engine beyond its maximum speed in this gear
+                # (the drive tyres' slip at the drag's force counted): there it brakes, and
+                # the gearbox upshifts where a gear can
+                a_top = (v_top * (1.0 - (min(max(f2 / f_e, -0.5), 0.5) if slip_on else 0.0))
+                         - v) / dt
+                over_top = a_coast > a_top
                 if mode == MODE_BRAKE or a_coast > a_cmd and (
                         (a_coast > 0.0 and v + a_coast * dt > v_upper + 1e-3)
-                        or want_brake or back_brake):
+                        or want_brake or back_brake or over_top):
                     # brake so that the commanded deceleration is met
                     a_goal = a_cmd
                     if not want_brake and mode != MODE_BRAKE and not back_brake:
                         a_goal = min(max((v_upper - v) / dt, a_cmd), a_coast)
+                    if over_top:
+                        a_goal = min(a_goal, a_top)
                     f_brake = service_brake_force(f2 + f3, f_res, m_in, a_goal)
                     mode = MODE_BRAKE
                 else:

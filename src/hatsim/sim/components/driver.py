@@ -215,13 +215,29 @@ def demand(p, dtab, road, st, sv):
         # ever wider), so the command is at most the one that lands on the target at its end
         kp = min(dp.kp_per_s, 1.0 / dt)
         a_cmd = kp * err + dp.ki_per_s2 * d.integral_m
+        # whatever the gains, the command never takes the speed beyond the most the driver
+        # may be above its target, the target plus the overspeed (or the truck's top speed):
+        # it ends the step there at most, and brakes back to it from above (the solve brakes
+        # where the engine's drag is not enough).
+        # Clamping anti-windup: where the command saturates (a limit or that cap) the
+        # integrator is frozen, except that it still unwinds (the error of the other sign):
+        # a weak P with a strong I would otherwise hold the command at a limit for good
+        a_cap = (min(vt + dp.overspeed_mps, max(dp.top_speed_mps, vt)) - v) / dt
+        grow = False
         if v < 0.5 and v_ref > 0.5:
             a_cmd = a_hi         # drive-off: full acceleration, integrator frozen
         elif a_cmd > a_hi:
             a_cmd = a_hi
+            grow = err < 0.0
         elif a_cmd < a_lo:
             a_cmd = a_lo
+            grow = err > 0.0
         else:
+            grow = True
+        if a_cmd > a_cap:
+            a_cmd = max(a_cap, a_lo)
+            grow = err < 0.0
+        if grow:
             d.integral_m += err * dt
     # final approach to a stop: land on it. The stop is the first one not yet served at or
     # ahead of the truck within the step's reach (or the next sample's): a step may span

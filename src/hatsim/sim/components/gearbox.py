@@ -227,6 +227,13 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
         g = gear - 1
         while g > 0 and w_land_ax * ratios[g] < w_floor:
             g -= 1
+        # never into a gear that would run the engine beyond its maximum speed at the speed
+        # the truck has now (unless the driver brakes, it rolls on through the interruption
+        # rather than slowing down as the landing assumed): the lowest gear below it, or
+        # the gear held, its clutch slipping, rather than the engine over-revved
+        w_now_ax = max(v_t2, v_t2_stall) / r2 * ia
+        while g < gear and w_now_ax * ratios[g] > p.engine.max_speed_radps:
+            g += 1
         return g
     if w_in >= w_emerg and gear < ng - 1:
         g = gear + 1
@@ -237,14 +244,16 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
         return gear
     # the current gear's operating point, shared by the down- and upshift tests
     t_cur, _ = tractor_engine_side(p, gb, f2_req, v_t2, gear, t_ret_out, t_ret_in)
-    # downshift while below the downshift line
+    # downshift while below the downshift line, never into a gear that would run the engine
+    # beyond its maximum speed
     g = gear
     t = t_cur
+    w_max = p.engine.max_speed_radps
     while g > 0:
         w = w_wheel_ax * ratios[g]
         if g != gear:
             t, _ = tractor_engine_side(p, gb, f2_req, v_t2, g, t_ret_out, t_ret_in)
-        if below_line(w, t, w_dn_t, w_dn_T):
+        if below_line(w, t, w_dn_t, w_dn_T) and w_wheel_ax * ratios[g - 1] <= w_max:
             g -= 1
         else:
             break
