@@ -2,8 +2,10 @@
 speed limit and its full load and the truck within its target plus the overspeed allowed,
 for the issue's cases (an axle ratio of 10 ran the engine at 2 835 rpm against its 2 100;
 an idle of 1 199 rpm with a 1 600 rpm maximum reached 1 762 rpm in a launch), and absurd
-inputs are refused. A hypothesis sweep over in-range driveline and driver parameters still
-finds cases outside these limits (see the issue's report); it is not part of the suite."""
+inputs are refused; and the same limits hold over a hypothesis sweep of in-range driveline
+and driver parameters on grades of -6..+6 % (the sweep's residual cases included: an engine
+at 1 907 rpm against 1 900, torque above the full load with an axle ratio of 2.34 and a top
+gear of 0.7, overspeed with kp = ki = 1)."""
 
 from __future__ import annotations
 
@@ -59,3 +61,85 @@ def test_absurd_inputs_are_refused_naming_the_field(overrides, text):
     with pytest.raises(HatsimInputError) as ei:
         preset("generic_40t", **overrides)
     assert text in str(ei.value) and "allowed range" in str(ei.value)
+
+
+# ---------------------------------------------------------------- the sweep over parameters
+# A hypothesis sweep over in-range driveline and driver parameters on a road of four 1.5 km
+# grades of -6..+6 %: whatever they are, the engine stays within its maximum speed and its
+# full load and the truck within its target plus the overspeed allowed. Deterministic
+# (derandomized, no example database), so that CI sees the same examples every run.
+#
+# Tolerances, and why:
+# - engine speed: the recorded speed is the step's mean of its start and end speeds; the
+#   solve ends a step at most at the maximum speed (its full load ends there) and starts none
+#   above it, so the mean is at most the maximum: 1e-6 relative for round-off (measured: 0).
+# - torque: the full load is read at the step's mean speed, which the solve predicts from the
+#   acceleration it solves for (re-read until it moves by < 1e-4 of itself) and the tyres'
+#   slip at its force: 0.1 % + 2 N m (measured: at most 1.03 N m over, 0.05 %).
+# - speed: the driver ends a step at most at target + overspeed; in a shift's traction
+#   interruption the truck rolls and is braked only beyond 0.01 m/s above it: 0.02 m/s
+#   (measured: 0.0084 m/s).
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from hatsim.physics.engine import curve_torque  # noqa: E402
+from hatsim.vehicle import GENERIC_DRAG, GENERIC_FULL_LOAD  # noqa: E402
+
+N_GEARS = 12
+
+
+@st.composite
+def trucks_and_drivers(draw):
+    first = draw(st.floats(8.0, 20.0))
+    top = draw(st.floats(0.6, 1.2))
+    step = (first / top) ** (1.0 / (N_GEARS - 1))
+    idle = draw(st.floats(450.0, 1000.0))
+    # in range: no gear step may be wider than the engine's speed range (the truck's check)
+    n_max = draw(st.floats(max(1500.0, 1.01 * step * idle), 3000.0))
+    scale = draw(st.floats(0.5, 1.6))
+    # the generic curves stretched from idle to the maximum speed, torques scaled
+    n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
+    payload = draw(st.floats(0.0, 25400.0))
+    truck = preset("generic_40t", driveline=dict(
+        axle_ratio=draw(st.floats(1.5, 10.0)),
+        gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(first, top, N_GEARS)]),
+        engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
+                    full_load=[(n_of(n), t * scale) for n, t in GENERIC_FULL_LOAD],
+                    drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
+        trailer=dict(mass_kg=7500.0 + payload, payload_kg=payload))
+    drv = Driver(cruise_speed_mps=draw(st.floats(20.0, 110.0)) / 3.6,
+                 kp_per_s=draw(st.floats(0.01, 20.0)),
+                 ki_per_s2=draw(st.one_of(st.just(0.0), st.floats(0.001, 10.0))),
+                 overspeed_mps=draw(st.floats(0.0, 10.0)))
+    grades = draw(st.lists(st.floats(-0.06, 0.06), min_size=4, max_size=4))
+    return truck, drv, grades
+
+
+def grade_road(grades):
+    s = np.array([0.0, 500.0])
+    g = [0.0, 0.0]
+    for k, gr in enumerate(grades):
+        s = np.append(s, [501.0 + 1500.0 * k, 500.0 + 1500.0 * (k + 1)])
+        g += [gr, gr]
+    return Route.from_grade(s, np.array(g))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(trucks_and_drivers())
+def test_limits_hold_whatever_the_parameters(case):
+    truck, drv, grades = case
+    # a trip that cannot be made (a heavy truck with a short first gear on a 6 % climb) may
+    # end incomplete; the limits hold all the same
+    res = simulate(truck, grade_road(grades), "none", drv, SimOptions())
+    df = res.df
+    assert len(df) > 100
+    w = df["engine_speed_radps"].to_numpy()
+    e = truck.engine
+    assert w.max() <= e.max_speed_rpm * np.pi / 30 * (1 + 1e-6)
+    fl = np.array(e.full_load, float)
+    t_full = curve_torque(w, fl[:, 0] * np.pi / 30, fl[:, 1])
+    assert np.all(df["engine_torque_nm"].to_numpy() <= t_full * 1.001 + 2.0)
+    v_cap = df["target_speed_mps"].to_numpy() + drv.overspeed_mps
+    assert np.all(df["speed_mps"].to_numpy() <= v_cap + 0.02)
