@@ -125,7 +125,7 @@ def grade_road(grades):
     return Route.from_grade(s, np.array(g))
 
 
-@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+@settings(max_examples=400, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(trucks_and_drivers())
 def test_limits_hold_whatever_the_parameters(case):

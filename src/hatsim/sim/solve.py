@@ -210,7 +210,10 @@ def solve(p, tb, st, sv, t_ret_in):
             t_aux = 0.0
             w_chk_prev = -1.0
             w_gb1 = w_gb0
-            for it in range(5):
+            # (the read and the solve feed back on each other, the more the steeper the curve:
+            # up to 20 rounds, averaged with the last read from the sixth on, so that a steep
+            # curve settles instead of ending the step on a read from a round before)
+            for it in range(20):
                 e_st = e2
                 if slip_on and (not slipping or lock):
                     e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2,
@@ -222,6 +225,8 @@ def solve(p, tb, st, sv, t_ret_in):
                     # slipping throughout: read at the engine's own speed; it runs up only with
                     # what the clutch leaves it
                     w_chk = w_e
+                if it >= 5:
+                    w_chk = 0.5 * (w_chk + w_chk_prev)
                 if at_limit != 0 and abs(w_chk - w_chk_prev) <= 1e-5 * w_chk:
                     break                      # read where it was read: settled
                 w_chk_prev = w_chk
