@@ -18,7 +18,7 @@ from numba import njit
 from hatsim.physics.loads import linear_slip, wheel_tangential_speed
 from hatsim.sim.compiled import curve_torque, inline
 from hatsim.sim.components import eaxle
-from hatsim.sim.components.axles import slip_spin_up_torque
+from hatsim.sim.components.axles import bounded_slip, slip_spin_up_torque
 from hatsim.sim.components.brakes import retarder_wheel_force, service_brake_force
 from hatsim.sim.components.driver import MODE_BRAKE, MODE_COAST, MODE_SHIFT
 from hatsim.sim.components.engine import dynamic_full_load_torque, run_down
@@ -269,9 +269,7 @@ def solve(p, tb, st, sv, t_ret_in):
                 f_st = f2
             if not lock or at_limit != 1:
                 break
-            e_fin = e2
-            if slip_on:
-                e_fin = min(max(linear_slip(f2, n2, p.axles.slip_stiffness2), -0.5), 0.5)
+            e_fin = bounded_slip(f2, n2, p.axles.slip_stiffness2) if slip_on else e2
             if wheel_tangential_speed(max(v + (f2 + f3 - f_res) / m_in * dt, 0.0),
                                       e_fin) * kr >= w_e:
                 break
@@ -295,8 +293,8 @@ def solve(p, tb, st, sv, t_ret_in):
                 # nor may coasting carry the engine beyond its maximum speed in this gear
                 # (the drive tyres' slip at the drag's force counted): there it brakes, and
                 # the gearbox upshifts where a gear can
-                a_top = (v_top * (1.0 - (min(max(f2 / f_e, -0.5), 0.5) if slip_on else 0.0))
-                         - v) / dt
+                e_top = bounded_slip(f2, n2, p.axles.slip_stiffness2) if slip_on else 0.0
+                a_top = (v_top * (1.0 - e_top) - v) / dt
                 over_top = a_coast > a_top
                 if mode == MODE_BRAKE or a_coast > a_cmd and (
                         (a_coast > 0.0 and v + a_coast * dt > v_upper + 1e-3)
