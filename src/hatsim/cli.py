@@ -102,6 +102,21 @@ def paper(
             typer.echo(f"\nwrote {out / 'paper_fig4.png'} and {out / 'paper_series.csv'}")
 
 
+def _run_writers(res, kpis: dict, title: str, source, figure: bool) -> dict:
+    """The files of one run's --out: the time series and ``kpis``, and with ``figure`` the
+    figures and report.html (``source``: the scenario or VECTO job the report echoes)."""
+    from hatsim.io.export import timeseries_writers
+
+    writers = timeseries_writers(res.df, kpis)
+    if figure:
+        from hatsim.report.figures import timeseries_figure
+        from hatsim.report.html import report_writers
+
+        writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p, title=title)
+        writers.update(report_writers(res, title=title, scenario=source))
+    return writers
+
+
 @app.command()
 def run(
     scenario: Path = typer.Argument(..., help="Scenario TOML file."),
@@ -123,7 +138,7 @@ def run(
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
-        from hatsim.io.export import dumps, timeseries_writers, write_atomically
+        from hatsim.io.export import dumps, write_atomically
         from hatsim.io.scenario import load_scenario
         from hatsim.sim import simulate
 
@@ -136,14 +151,7 @@ def run(
             except HatsimInputError as exc:       # what only the whole scenario shows
                 raise HatsimInputError(str(exc), source=str(scenario),
                                        field=exc.field) from None
-            writers = timeseries_writers(res.df, res.kpis)
-            if figure:
-                from hatsim.report.figures import timeseries_figure
-                from hatsim.report.html import report_writers
-
-                writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p,
-                                                                        title=sc.name)
-                writers.update(report_writers(res, title=sc.name, scenario=sc))
+            writers = _run_writers(res, res.kpis, sc.name, sc, figure)
             phases.add(len(writers))
             write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
         except HatsimInputError as exc:
@@ -273,7 +281,7 @@ def vecto(
         _fail(HatsimInputError("give --loading or --loading-kg, not both"))
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the job and the cycle")
-        from hatsim.io.export import dumps, timeseries_writers, write_atomically
+        from hatsim.io.export import dumps, write_atomically
         from hatsim.vecto_run import load_vecto, simulate_vecto
 
         try:
@@ -283,17 +291,10 @@ def vecto(
             phases.start("simulating")
             res, k = simulate_vecto(vjob)
             if out is not None:
-                writers = timeseries_writers(res.df, k)
-                if figure:
-                    from hatsim.report.figures import timeseries_figure
-                    from hatsim.report.html import report_writers
-                    from hatsim.vecto_run import job_source
+                from hatsim.vecto_run import job_source
 
-                    title = f"{vjob.truck.name} on {cycle.name}"
-                    writers["timeseries.png"] = lambda p: timeseries_figure(res.df, p,
-                                                                            title=title)
-                    writers.update(report_writers(res, title=title,
-                                                  scenario=job_source(vjob)))
+                writers = _run_writers(res, k, f"{vjob.truck.name} on {cycle.name}",
+                                       job_source(vjob), figure)
                 phases.add(len(writers))
                 write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
         except HatsimInputError as exc:

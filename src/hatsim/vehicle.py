@@ -645,16 +645,19 @@ def with_overrides(truck: Truck, overrides: dict[str, Any], source: str | None =
     Unknown fields and out-of-range values raise :class:`HatsimInputError` naming ``source``
     and the field under ``prefix`` (its dotted location in that source).
     """
-    def merge(base: dict, new: dict) -> dict:
-        out = dict(base)
-        for k, v in new.items():
-            if isinstance(v, dict) and isinstance(out.get(k), dict):
-                out[k] = merge(out[k], v)
-            else:
-                out[k] = v
-        return out
+    return build(Truck, merged(truck.model_dump(), overrides), source=source, prefix=prefix)
 
-    return build(Truck, merge(truck.model_dump(), overrides), source=source, prefix=prefix)
+
+def merged(base: dict, new: dict) -> dict:
+    """``base`` with ``new``'s values, nested tables merged key by key (a table of ``new``
+    replaces only the keys it names)."""
+    out = dict(base)
+    for k, v in new.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merged(out[k], v)
+        else:
+            out[k] = v
+    return out
 
 
 # --------------------------------------------------------------------------------------------

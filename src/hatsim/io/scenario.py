@@ -48,7 +48,7 @@ from hatsim.io.routes import ROUTE_OPTIONS
 from hatsim.params import Driver, EnergyOptions, SimOptions
 from hatsim.road import Route, paper_profile
 from hatsim.strategies import Strategy, strategy_by_name
-from hatsim.vehicle import Truck, build, preset, with_overrides
+from hatsim.vehicle import Truck, build, merged, preset, with_overrides
 
 TOP_KEYS = {"truck", "route", "driver", "strategy", "options", "energy", "name"}
 
@@ -328,7 +328,7 @@ def truck_with_overrides(truck: Truck, overrides: dict, src: str, *, cache: dict
     its fuel map some 6 ms); here each part named (``battery``, ``eaxle``, ...) is its old
     fields merged with the new ones and validated as its own model, and the truck is then
     validated from its parts, the untouched ones as they are (pydantic does not validate a
-    model instance again). The truck's own checks (its model validator) run as before. On
+    model instance again). The truck's own checks (its model validator) run all the same. On
     any error the whole truck is validated the old way, so that the message, its field and
     its value are those of ``with_overrides``.
 
@@ -350,22 +350,13 @@ def truck_with_overrides(truck: Truck, overrides: dict, src: str, *, cache: dict
                 parts[name] = cache[key]
                 continue
             old = parts[name]
-            merged = _merge(old.model_dump(), value) if isinstance(old, model) else value
-            parts[name] = model.model_validate(merged)
+            spec = merged(old.model_dump(), value) if isinstance(old, model) else value
+            parts[name] = model.model_validate(spec)
             if cache is not None and key is not None:
                 cache[key] = parts[name]
         return Truck.model_validate(parts)
     except ValidationError:
         return with_overrides(truck, overrides, source=src, prefix="truck")
-
-
-def _merge(base: dict, new: dict) -> dict:
-    """``base`` with ``new``'s values, nested tables merged (as ``with_overrides`` does)."""
-    out = dict(base)
-    for k, v in new.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
-            else v
-    return out
 
 
 def load_strategy_module(spec, base: Path, src: str) -> None:
