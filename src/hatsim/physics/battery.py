@@ -554,6 +554,15 @@ def resistance(tables, soc, discharging):
 
 
 @register_jitable
+def current_at(ocv_v, r_ohm, p_w):
+    """Current for a terminal power at a known OCV and resistance, I = 2 P / (OCV +
+    sqrt(max(OCV^2 - 4 R P, 0))) [A] (:func:`current_from_power`, without its lookups and
+    its infeasible case: beyond the largest power the root is taken at 0). Scalars, or
+    arrays from Python."""
+    return 2.0 * p_w / (ocv_v + np.sqrt(np.maximum(ocv_v * ocv_v - 4.0 * r_ohm * p_w, 0.0)))
+
+
+@register_jitable
 def _operating_point(tables, soc, p_w):
     """Current, feasibility, OCV and R for a terminal power (see :func:`current_from_power`)."""
     v = ocv(tables, soc)
@@ -561,7 +570,7 @@ def _operating_point(tables, soc, p_w):
     disc = v * v - 4.0 * r * p_w
     feasible = not disc < 0.0          # NaN power: "feasible", and the current is NaN
     if feasible:
-        current = 2.0 * p_w / (v + np.sqrt(max(disc, 0.0)))
+        current = current_at(v, r, p_w)
     else:                              # only when r p > 0, so r > 0
         current = 0.5 * v / r
     return current, feasible, v, r

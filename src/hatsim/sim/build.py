@@ -407,9 +407,8 @@ def _strategy_flags(strategy) -> dict:
 
 def _powertrain_groups(truck: Truck, options: SimOptions, soc_start: float | None = None):
     """The truck's parameter blocks and table groups (everything but road, driver and sim)."""
-    eng = truck.engine
     (eng_p, eng_t), (gb_p, gb_t), (br_p, br_t), fuel = _engine_driveline_cached(
-        None if eng is None else eng.model_dump_json(), truck.driveline.model_dump_json(),
+        engine_of(truck).model_dump_json(), truck.driveline.model_dump_json(),
         options.model_dump_json())
     eng_p, eng_t, gb_p, gb_t, br_p, br_t = map(dict, (eng_p, eng_t, gb_p, gb_t, br_p, br_t))
     bat_p, bat_t = _battery(truck, soc_start)
@@ -425,11 +424,11 @@ def _powertrain_groups(truck: Truck, options: SimOptions, soc_start: float | Non
 
 
 @lru_cache(maxsize=16)
-def _engine_driveline_cached(engine_json: str | None, driveline_json: str, options_json: str):
+def _engine_driveline_cached(engine_json: str, driveline_json: str, options_json: str):
     """The engine's, gearbox's and brakes' blocks and the fuel tables of a truck's engine
     and driveline under ``options`` (cached on their contents: a sweep over e-axles and
     batteries builds them once; the arrays read-only)."""
-    eng = generic_engine() if engine_json is None else Engine.model_validate_json(engine_json)
+    eng = Engine.model_validate_json(engine_json)
     dlin = Driveline.model_validate_json(driveline_json)
     options = SimOptions.model_validate_json(options_json)
     blocks = (_engine(eng, options), _gearbox(eng, dlin, options), _brakes(dlin, options))

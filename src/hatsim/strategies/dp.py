@@ -193,12 +193,10 @@ def _idle_fuel_g_per_s(truck):
 
 def _chemical_power(tb, soc, p_term):
     """Power leaving the store for terminal powers ``p_term`` [W] at ``soc``, vectorised
-    (:func:`hatsim.physics.battery.current_from_power`: I = 2 P / (OCV + sqrt(OCV^2 - 4 R P)),
-    at the largest power where P is beyond it)."""
+    (:func:`hatsim.physics.battery.current_at`)."""
     v = bp.ocv(tb, soc)
     r = np.where(p_term > 0, bp.resistance(tb, soc, True), bp.resistance(tb, soc, False))
-    current = 2.0 * p_term / (v + np.sqrt(np.maximum(v * v - 4.0 * r * p_term, 0.0)))
-    return v * current
+    return v * bp.current_at(v, r, p_term)
 
 
 def _force_range(truck, pt, v, grade, envelope="peak"):

@@ -69,10 +69,7 @@ def equivalent_rate(p, tb, t_ret, step, state, s, penalty, f3, w, t_full, t_drag
     p_term = p_el + p.battery.aux_power_w
     chem = p_term
     if p.battery.on > 0:
-        # I = 2 P / (OCV + sqrt(OCV^2 - 4 R P)) (physics.battery.current_from_power)
-        r = r_dis if p_term > 0.0 else r_chg
-        current = 2.0 * p_term / (v_oc + np.sqrt(max(v_oc * v_oc - 4.0 * r * p_term, 0.0)))
-        chem = v_oc * current
+        chem = v_oc * bp.current_at(v_oc, r_dis if p_term > 0.0 else r_chg, p_term)
     return fuel + s * chem, hint
 
 
