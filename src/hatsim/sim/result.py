@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from hatsim import kpis as _kpis
 from hatsim.sim.layout import COLUMN_DOCS, COLUMN_UNITS
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @dataclass

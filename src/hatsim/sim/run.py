@@ -9,7 +9,6 @@ lets the strategy set itself up over the route, runs the compiled loop
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
@@ -129,6 +128,8 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         ``time_speed_not_held_s`` say so. If the trip cannot be finished (for example a grade
         the truck cannot climb), the KPI ``completed`` is False.
     """
+    import pandas as pd      # here: the KPI-only path (simulate_kpis) does without it
+
     df, kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
                                                       fuel, energy, pd.DataFrame)
     return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
