@@ -98,14 +98,278 @@ class RecordColumns:
 
 def energy_j(df, column: str, sign: str | None = None) -> float:
     """Work of a power column over the trip, sum(P dt) [J]; ``sign`` 'pos' or 'neg' keeps only
-    the positive or negative part."""
+    the positive or negative part, 'abs' takes its magnitude."""
     p = df[column].to_numpy()
     dt = df["dt_s"].to_numpy()
     if sign == "pos":
         p = np.maximum(p, 0)
     elif sign == "neg":
         p = np.minimum(p, 0)
+    elif sign == "abs":
+        p = np.abs(p)
     return float(np.sum(p * dt))
+
+
+_TRIP_ENERGIES = (
+    ("engine_power_w", "pos"), ("engine_power_w", "neg"), ("engine_inertia_power_w", None),
+    ("em_power_w", "pos"), ("em_power_w", "neg"), ("em_electric_power_w", "pos"),
+    ("em_electric_power_w", "neg"), ("brake_power_w", None), ("aero_power_w", None),
+    ("rolling_power_w", None), ("grade_power_w", None), ("aux_power_w", None),
+    ("gearbox_loss_w", None), ("axle_loss_w", None), ("eaxle_loss_w", None),
+    ("clutch_loss_w", None), ("slip_loss_w", None), ("retarder_loss_w", None))
+_BALANCE_ENERGIES = (tuple((c, None) for c in ENERGY_BALANCE_SOURCES + ENERGY_BALANCE_SINKS)
+                     + tuple((c, "pos") for c in ENERGY_BALANCE_SOURCES))
+_ELECTRIC_ENERGIES = (("em_power_w", "pos"), ("em_power_w", "neg"), ("em_loss_w", None),
+                      ("em_dump_power_w", None), ("battery_power_w", "abs"),
+                      ("battery_loss_w", None), ("dc_aux_power_w", None),
+                      ("battery_chemical_power_w", None))
+_TRIP_TIMES = ("traction_limited", "speed_not_held", "fuel_map_outside")
+_TRIP_PEAKS = (("engine_power_w", "max"), ("em_power_w", "max"), ("em_power_w", "min"),
+               ("em_torque_nm", "max"), ("em_torque_nm", "min"), ("speed_mps", "max"))
+_ELECTRIC_PEAKS = (("em_electric_power_w", "max"), ("soc", "min"), ("soc", "max"))
+
+
+class TripSums:
+    """What the trip KPIs need of a time series, gathered chunk by chunk.
+
+    Every trip figure is a sum over the steps (a work sum(P dt), a time sum(dt) where a
+    condition holds, a weighted sum of the engine line's regression), an extremum, a last
+    value or a count of gear changes; :meth:`add` takes the next rows of a trip (a DataFrame
+    or :class:`RecordColumns`, in order) and adds them to those sums, so a trip of any
+    length is summed without holding its whole time series. :func:`trip_kpis` and the
+    figures below are the same sums over one chunk, the whole trip.
+
+    Parameters
+    ----------
+    drive_mode : int
+        The ``driver_mode`` code of driving (the speed error is taken there).
+    electric : bool
+        Also sum what the e-axle's and the battery's figures need
+        (:meth:`electric_kpis`, :meth:`soc_correction`).
+    """
+
+    def __init__(self, drive_mode: int = 1, electric: bool = True):
+        self.drive_mode = drive_mode
+        self.electric = electric
+        keys = _TRIP_ENERGIES + _BALANCE_ENERGIES + (_ELECTRIC_ENERGIES if electric else ())
+        self.energy = dict.fromkeys(keys, 0.0)       # (column, sign) -> sum(P dt) [J]
+        peaks = _TRIP_PEAKS + (_ELECTRIC_PEAKS if electric else ())
+        self.peak = {key: (-np.inf if key[1] == "max" else np.inf) for key in peaks}
+        self.time_s = 0.0
+        self.time_when = dict.fromkeys(_TRIP_TIMES, 0.0)
+        self.fuel_g = 0.0
+        self.steps = 0
+        self.last_distance_m = None
+        self.last_soc = None
+        self.err2_dt = 0.0                 # sum((v - v_target)^2 dt) while driving
+        self.drive_s = 0.0
+        self.gear_shifts = 0
+        self._last_moving_gear = None
+        # engine line: weighted sums of the fired steps about a reference point (p0, f0)
+        self._fired = 0
+        self._p_range = [np.inf, -np.inf]
+        self._ref = None
+        self._line = np.zeros(5)           # sum w, w dp, w df, w dp^2, w dp df
+        # the drivetrain's and the electric paths' efficiencies (soc_correction)
+        self._paths = dict.fromkeys(("dl_loss", "dl_in", "regen_store", "regen_wheel",
+                                     "motor_wheel", "motor_store"), 0.0)
+
+    def add(self, df) -> "TripSums":
+        """Add the next rows of the trip; returns ``self``."""
+        n = len(df)
+        if n == 0:
+            return self
+        dt = df["dt_s"].to_numpy()
+        self.steps += n
+        self.time_s += float(np.sum(dt))
+        for key in self.energy:
+            self.energy[key] += energy_j(df, *key)
+        for (col, kind) in self.peak:
+            x = df[col].to_numpy()
+            self.peak[col, kind] = (max(self.peak[col, kind], float(x.max())) if kind == "max"
+                                    else min(self.peak[col, kind], float(x.min())))
+        for col in _TRIP_TIMES:
+            self.time_when[col] += float(np.sum(dt[df[col].to_numpy()]))
+        self.fuel_g += float(np.sum(df["fuel_rate_g_per_s"].to_numpy() * dt))
+        self.last_distance_m = float(df["distance_m"].iloc[-1])
+        v = df["speed_mps"].to_numpy()
+        err = (df["speed_mps"] - df["target_speed_mps"]).to_numpy()
+        drive = df["driver_mode"].to_numpy() == self.drive_mode
+        self.err2_dt += float(np.sum(err[drive] ** 2 * dt[drive]))
+        self.drive_s += float(np.sum(dt[drive]))
+        gears = df["gear"].to_numpy()[v > 0.1]
+        if gears.size:
+            self.gear_shifts += int(np.sum(np.diff(gears) != 0))
+            if self._last_moving_gear is not None and gears[0] != self._last_moving_gear:
+                self.gear_shifts += 1
+            self._last_moving_gear = gears[-1]
+        self._add_engine_line(df, dt)
+        if self.electric:
+            self.last_soc = float(df["soc"].iloc[-1])
+            self._add_paths(df, dt)
+        return self
+
+    def _add_engine_line(self, df, dt) -> None:
+        p = df["engine_power_w"].to_numpy()
+        f = df["fuel_rate_g_per_s"].to_numpy()
+        fired = (f > 0) & (p > 0)
+        if not np.any(fired):
+            return
+        pw, fw, ww = p[fired], f[fired], dt[fired]
+        self._fired += pw.size
+        self._p_range = [min(self._p_range[0], float(pw.min())),
+                         max(self._p_range[1], float(pw.max()))]
+        if self._ref is None:            # the first chunk's weighted means: small deviations
+            self._ref = (np.sum(ww * pw) / np.sum(ww), np.sum(ww * fw) / np.sum(ww))
+        dp, df_ = pw - self._ref[0], fw - self._ref[1]
+        self._line += (np.sum(ww), np.sum(ww * dp), np.sum(ww * df_), np.sum(ww * dp ** 2),
+                       np.sum(ww * dp * df_))
+
+    def _add_paths(self, df, dt) -> None:
+        chem = df["battery_chemical_power_w"].to_numpy()
+        p_in = (df["engine_power_w"] - df["aux_power_w"]
+                - df["engine_inertia_power_w"]).to_numpy()
+        drive = (df["tractor_force_n"].to_numpy() > 0) & (p_in > 0)
+        dl_loss = (df["gearbox_loss_w"] + df["axle_loss_w"] + df["clutch_loss_w"]).to_numpy()
+        p_wheel3 = (df["em_power_w"] - df["eaxle_loss_w"]).to_numpy()
+        # the e-axle's share of the store's power: the DC auxiliaries' load taken out
+        chem_em = chem - df["dc_aux_power_w"].to_numpy()
+        regen = p_wheel3 < 0
+        motoring = p_wheel3 > 0
+        a = self._paths
+        a["dl_loss"] += float(np.sum(dl_loss[drive] * dt[drive]))
+        a["dl_in"] += float(np.sum(p_in[drive] * dt[drive]))
+        a["regen_store"] += float(-np.sum(np.minimum(chem_em[regen], 0.0) * dt[regen]))
+        a["regen_wheel"] += float(-np.sum(p_wheel3[regen] * dt[regen]))
+        a["motor_wheel"] += float(np.sum(p_wheel3[motoring] * dt[motoring]))
+        a["motor_store"] += float(np.sum(np.maximum(chem_em[motoring], 0.0) * dt[motoring]))
+
+    def kwh(self, column: str, sign: str | None = None) -> float:
+        return self.energy[column, sign] / J_PER_KWH
+
+    def energy_balance(self) -> dict:
+        """As :func:`energy_balance`, over the rows added."""
+        e = self.energy
+        src = sum(e[c, None] for c in ENERGY_BALANCE_SOURCES)
+        sinks = {c: e[c, None] for c in ENERGY_BALANCE_SINKS}
+        total = sum(sinks.values())
+        scale = max(sum(e[c, "pos"] for c in ENERGY_BALANCE_SOURCES), 1.0)
+        return {"sources_j": src, "sinks_j": total, "terms_j": sinks,
+                "residual_rel": (src - total) / scale}
+
+    def engine_line_g_per_j(self) -> float:
+        """As :func:`engine_line_g_per_j`, over the rows added."""
+        if self._fired < 10 or self._p_range[1] - self._p_range[0] < 1e3:
+            return float("nan")
+        w, dp, df_, dp2, dpdf = self._line
+        return float((dpdf - dp * df_ / w) / (dp2 - dp * dp / w))
+
+    def soc_correction(self) -> dict:
+        """As :func:`soc_correction`, over the rows added (``electric`` sums)."""
+        a = self._paths
+        e_net = self.energy["battery_chemical_power_w", None]
+        k = self.engine_line_g_per_j()
+        eta_drive = 1.0 - _ratio(a["dl_loss"], a["dl_in"], 0.0)
+        eta_regen = _path_efficiency(a["regen_store"], a["regen_wheel"])
+        eta_motor = _path_efficiency(a["motor_wheel"], a["motor_store"])
+        if not np.isfinite(eta_regen):
+            eta_regen = eta_motor if np.isfinite(eta_motor) else 1.0
+        if not np.isfinite(eta_motor):
+            eta_motor = eta_regen
+        if not np.isfinite(k):
+            k = 0.0
+        if not 0.0 < eta_drive <= 1.0:
+            eta_drive = 1.0
+        if e_net > 0.0:
+            corr = e_net * k / (eta_drive * eta_regen)
+        else:
+            corr = e_net * k * eta_motor / eta_drive
+        return {"battery_net_kwh": e_net / J_PER_KWH, "soc_correction_g": corr,
+                "engine_line_g_per_kwh": k * J_PER_KWH, "drivetrain_efficiency": eta_drive,
+                "regen_efficiency": eta_regen, "motoring_efficiency": eta_motor,
+                "soc_correction_method": "deficit: net store energy x engine line / "
+                                         "(drivetrain x regeneration efficiency); surplus: x "
+                                         "engine line x motoring efficiency / drivetrain "
+                                         "efficiency"}
+
+    def electric_kpis(self, truck, soc_start: float = 0.0) -> dict:
+        """As :func:`electric_kpis`, over the rows added (``electric`` sums)."""
+        n = self.steps
+        kwh = self.kwh
+        k = {
+            "em_energy_out_kwh": kwh("em_power_w", "pos"),
+            "em_energy_in_kwh": -kwh("em_power_w", "neg"),
+            "em_loss_kwh": kwh("em_loss_w"),
+            "em_dump_kwh": kwh("em_dump_power_w"),
+            "battery_throughput_kwh": kwh("battery_power_w", "abs"),
+            "battery_loss_kwh": kwh("battery_loss_w"),
+            "dc_aux_kwh": kwh("dc_aux_power_w"),
+            "battery_net_kwh": kwh("battery_chemical_power_w"),
+            "peak_em_electric_power_kw": self.peak["em_electric_power_w", "max"] / 1000.0
+            if n else 0.0,
+        }
+        if truck.battery is not None:
+            k["soc_start"] = float(soc_start)
+            k["soc_end"] = self.last_soc if n else float(soc_start)
+            k["soc_min_reached"] = min(self.peak["soc", "min"], soc_start) if n else soc_start
+            k["soc_max_reached"] = max(self.peak["soc", "max"], soc_start) if n else soc_start
+        return k
+
+    def kpis(self, truck, route, fuel: FuelSpec = DIESEL, *, energy=None,
+             soc_start: float = 0.0) -> dict:
+        """The trip's KPIs over the rows added (as :func:`trip_kpis`)."""
+        t = self.time_s
+        n = self.steps
+        dist = self.last_distance_m - float(route.distance_m[0]) if n else 0.0
+        kwh = self.kwh
+        pk = self.peak
+        k = {
+            "trip_time_s": t,
+            "distance_km": dist / 1000.0,
+            "mean_speed_kmh": 3.6 * dist / t if t > 0 else 0.0,
+            "speed_error_rms_kmh": 3.6 * float(np.sqrt(self.err2_dt / max(self.drive_s, 1e-9))),
+            "engine_energy_pos_kwh": kwh("engine_power_w", "pos"),
+            "engine_energy_neg_kwh": kwh("engine_power_w", "neg"),
+            "engine_inertia_energy_kwh": kwh("engine_inertia_power_w"),
+            "em_energy_pos_kwh": kwh("em_power_w", "pos"),
+            "em_energy_neg_kwh": kwh("em_power_w", "neg"),
+            "em_electric_energy_pos_kwh": kwh("em_electric_power_w", "pos"),
+            "em_electric_energy_neg_kwh": kwh("em_electric_power_w", "neg"),
+            "brake_energy_kwh": kwh("brake_power_w"),
+            "aero_energy_kwh": kwh("aero_power_w"),
+            "rolling_energy_kwh": kwh("rolling_power_w"),
+            "grade_energy_kwh": kwh("grade_power_w"),
+            "aux_energy_kwh": kwh("aux_power_w"),
+            "gearbox_loss_kwh": kwh("gearbox_loss_w"),
+            "axle_loss_kwh": kwh("axle_loss_w"),
+            "eaxle_loss_kwh": kwh("eaxle_loss_w"),
+            "clutch_loss_kwh": kwh("clutch_loss_w"),
+            "slip_loss_kwh": kwh("slip_loss_w"),
+            "retarder_loss_kwh": kwh("retarder_loss_w"),
+            "peak_engine_power_kw": pk["engine_power_w", "max"] / 1000.0,
+            "peak_em_power_kw": pk["em_power_w", "max"] / 1000.0,
+            "min_em_power_kw": pk["em_power_w", "min"] / 1000.0,
+            "peak_em_torque_nm": pk["em_torque_nm", "max"],
+            "min_em_torque_nm": pk["em_torque_nm", "min"],
+            "time_traction_limited_s": self.time_when["traction_limited"],
+            "time_speed_not_held_s": self.time_when["speed_not_held"],
+            "gear_shifts": self.gear_shifts,
+            "max_speed_kmh": pk["speed_mps", "max"] * 3.6,
+            "mass_kg": truck.mass_kg,
+            "payload_kg": truck.trailer.payload_kg,
+        }
+        k.update(fuel_kpis(self.fuel_g, k["distance_km"], truck.trailer.payload_kg, fuel))
+        k["fuel_map_outside_s"] = self.time_when["fuel_map_outside"]
+        end_s = self.last_distance_m if n else 0.0
+        k["completed"] = bool(n and end_s >= route.distance_m[-1] - 0.5)
+        k["steps"] = int(n)
+        k["energy_balance_residual"] = self.energy_balance()["residual_rel"]
+        if truck.eaxle.enabled or truck.battery is not None:
+            if not self.electric:
+                raise ValueError("TripSums(electric=False) cannot give a hybrid's KPIs")
+            k.update(self.electric_kpis(truck, soc_start))
+            k.update(hybrid_fuel_kpis(self, truck, k, fuel, energy))
+        return k
 
 
 def energy_balance(df) -> dict:
@@ -116,12 +380,7 @@ def energy_balance(df) -> dict:
     engine auxiliaries + motor and inverter + braking resistor + battery ohmic + the DC
     auxiliaries. ``residual_rel`` is (sources - sinks) / (positive source work).
     """
-    src = sum(energy_j(df, c) for c in ENERGY_BALANCE_SOURCES)
-    sinks = {c: energy_j(df, c) for c in ENERGY_BALANCE_SINKS}
-    total = sum(sinks.values())
-    scale = max(sum(energy_j(df, c, "pos") for c in ENERGY_BALANCE_SOURCES), 1.0)
-    return {"sources_j": src, "sinks_j": total, "terms_j": sinks,
-            "residual_rel": (src - total) / scale}
+    return TripSums(electric=False).add(df).energy_balance()
 
 
 def fuel_kpis(fuel_g: float, distance_km: float, payload_kg: float,
@@ -159,16 +418,7 @@ def engine_line_g_per_j(df) -> float:
     """The engine's marginal fuel over a trip [g/J]: the slope of its fuel rate against its
     power on the fired steps, by least squares weighted with the steps' lengths (VECTO's
     "engine line" of a run); NaN where too few fired steps vary in power."""
-    p = df["engine_power_w"].to_numpy()
-    f = df["fuel_rate_g_per_s"].to_numpy()
-    w = df["dt_s"].to_numpy()
-    fired = (f > 0) & (p > 0)
-    if np.count_nonzero(fired) < 10 or np.ptp(p[fired]) < 1e3:
-        return float("nan")
-    pw, fw, ww = p[fired], f[fired], w[fired]
-    pm = np.sum(ww * pw) / np.sum(ww)
-    fm = np.sum(ww * fw) / np.sum(ww)
-    return float(np.sum(ww * (pw - pm) * (fw - fm)) / np.sum(ww * (pw - pm) ** 2))
+    return TripSums(electric=False).add(df).engine_line_g_per_j()
 
 
 def _ratio(num, den, default):
@@ -211,71 +461,12 @@ def soc_correction(df, truck) -> dict:
     drove the e-axle, the other direction's efficiency stands in, and 1 where the e-axle
     never ran.
     """
-    dt = df["dt_s"].to_numpy()
-    chem = df["battery_chemical_power_w"].to_numpy()
-    e_net = float(np.sum(chem * dt))
-    k = engine_line_g_per_j(df)
-    p_in = (df["engine_power_w"] - df["aux_power_w"] - df["engine_inertia_power_w"]).to_numpy()
-    drive = (df["tractor_force_n"].to_numpy() > 0) & (p_in > 0)
-    dl_loss = (df["gearbox_loss_w"] + df["axle_loss_w"] + df["clutch_loss_w"]).to_numpy()
-    eta_drive = 1.0 - _ratio(float(np.sum(dl_loss[drive] * dt[drive])),
-                             float(np.sum(p_in[drive] * dt[drive])), 0.0)
-    p_wheel3 = (df["em_power_w"] - df["eaxle_loss_w"]).to_numpy()
-    # the e-axle's share of the store's power: the DC auxiliaries' load taken out
-    chem_em = chem - df["dc_aux_power_w"].to_numpy()
-    regen = p_wheel3 < 0
-    motoring = p_wheel3 > 0
-    eta_regen = _path_efficiency(-np.sum(np.minimum(chem_em[regen], 0.0) * dt[regen]),
-                                 -np.sum(p_wheel3[regen] * dt[regen]))
-    eta_motor = _path_efficiency(np.sum(p_wheel3[motoring] * dt[motoring]),
-                                 np.sum(np.maximum(chem_em[motoring], 0.0) * dt[motoring]))
-    if not np.isfinite(eta_regen):
-        eta_regen = eta_motor if np.isfinite(eta_motor) else 1.0
-    if not np.isfinite(eta_motor):
-        eta_motor = eta_regen
-    if not np.isfinite(k):
-        k = 0.0
-    if not 0.0 < eta_drive <= 1.0:
-        eta_drive = 1.0
-    if e_net > 0.0:
-        corr = e_net * k / (eta_drive * eta_regen)
-    else:
-        corr = e_net * k * eta_motor / eta_drive
-    return {"battery_net_kwh": e_net / J_PER_KWH, "soc_correction_g": corr,
-            "engine_line_g_per_kwh": k * J_PER_KWH, "drivetrain_efficiency": eta_drive,
-            "regen_efficiency": eta_regen, "motoring_efficiency": eta_motor,
-            "soc_correction_method": "deficit: net store energy x engine line / (drivetrain "
-                                     "x regeneration efficiency); surplus: x engine line x "
-                                     "motoring efficiency / drivetrain efficiency"}
+    return TripSums().add(df).soc_correction()
 
 
 def electric_kpis(df, truck, energy=None, soc_start: float = 0.0) -> dict:
     """The e-axle's and the battery's figures of a trip (energies in kWh)."""
-    dt = df["dt_s"].to_numpy()
-    n = len(df)
-
-    def kwh(col, sign=None):
-        return energy_j(df, col, sign) / J_PER_KWH
-
-    k = {
-        "em_energy_out_kwh": kwh("em_power_w", "pos"),
-        "em_energy_in_kwh": -kwh("em_power_w", "neg"),
-        "em_loss_kwh": kwh("em_loss_w"),
-        "em_dump_kwh": kwh("em_dump_power_w"),
-        "battery_throughput_kwh": float(np.sum(np.abs(df["battery_power_w"].to_numpy()) * dt))
-        / J_PER_KWH,
-        "battery_loss_kwh": kwh("battery_loss_w"),
-        "dc_aux_kwh": kwh("dc_aux_power_w"),
-        "battery_net_kwh": kwh("battery_chemical_power_w"),
-        "peak_em_electric_power_kw": float(df["em_electric_power_w"].max()) / 1000.0
-        if n else 0.0,
-    }
-    if truck.battery is not None:
-        k["soc_start"] = float(soc_start)
-        k["soc_end"] = float(df["soc"].iloc[-1]) if n else float(soc_start)
-        k["soc_min_reached"] = float(min(df["soc"].min(), soc_start)) if n else soc_start
-        k["soc_max_reached"] = float(max(df["soc"].max(), soc_start)) if n else soc_start
-    return k
+    return TripSums().add(df).electric_kpis(truck, soc_start)
 
 
 def trip_kpis(df, truck, route, fuel: FuelSpec = DIESEL, *, drive_mode: int = 1,
@@ -293,70 +484,17 @@ def trip_kpis(df, truck, route, fuel: FuelSpec = DIESEL, *, drive_mode: int = 1,
     drive_mode : int
         The ``driver_mode`` code of driving (the speed error is taken there).
     """
-    dt = df["dt_s"].to_numpy()
-    t = float(np.sum(dt))
-    n = len(df)
-    dist = float(df["distance_m"].iloc[-1] - route.distance_m[0]) if n else 0.0
-    moving = df["speed_mps"].to_numpy() > 0.1
-    err = (df["speed_mps"] - df["target_speed_mps"]).to_numpy()
-    drive = df["driver_mode"].to_numpy() == drive_mode
-
-    def kwh(col, sign=None):
-        return energy_j(df, col, sign) / J_PER_KWH
-
-    k = {
-        "trip_time_s": t,
-        "distance_km": dist / 1000.0,
-        "mean_speed_kmh": 3.6 * dist / t if t > 0 else 0.0,
-        "speed_error_rms_kmh": 3.6 * float(np.sqrt(np.sum(err[drive] ** 2 * dt[drive]) /
-                                                   max(np.sum(dt[drive]), 1e-9))),
-        "engine_energy_pos_kwh": kwh("engine_power_w", "pos"),
-        "engine_energy_neg_kwh": kwh("engine_power_w", "neg"),
-        "engine_inertia_energy_kwh": kwh("engine_inertia_power_w"),
-        "em_energy_pos_kwh": kwh("em_power_w", "pos"),
-        "em_energy_neg_kwh": kwh("em_power_w", "neg"),
-        "em_electric_energy_pos_kwh": kwh("em_electric_power_w", "pos"),
-        "em_electric_energy_neg_kwh": kwh("em_electric_power_w", "neg"),
-        "brake_energy_kwh": kwh("brake_power_w"),
-        "aero_energy_kwh": kwh("aero_power_w"),
-        "rolling_energy_kwh": kwh("rolling_power_w"),
-        "grade_energy_kwh": kwh("grade_power_w"),
-        "aux_energy_kwh": kwh("aux_power_w"),
-        "gearbox_loss_kwh": kwh("gearbox_loss_w"),
-        "axle_loss_kwh": kwh("axle_loss_w"),
-        "eaxle_loss_kwh": kwh("eaxle_loss_w"),
-        "clutch_loss_kwh": kwh("clutch_loss_w"),
-        "slip_loss_kwh": kwh("slip_loss_w"),
-        "retarder_loss_kwh": kwh("retarder_loss_w"),
-        "peak_engine_power_kw": float(df["engine_power_w"].max()) / 1000.0,
-        "peak_em_power_kw": float(df["em_power_w"].max()) / 1000.0,
-        "min_em_power_kw": float(df["em_power_w"].min()) / 1000.0,
-        "peak_em_torque_nm": float(df["em_torque_nm"].max()),
-        "min_em_torque_nm": float(df["em_torque_nm"].min()),
-        "time_traction_limited_s": float(np.sum(dt[df["traction_limited"].to_numpy()])),
-        "time_speed_not_held_s": float(np.sum(dt[df["speed_not_held"].to_numpy()])),
-        "gear_shifts": int(np.sum(np.diff(df["gear"].to_numpy()[moving]) != 0)),
-        "max_speed_kmh": float(df["speed_mps"].max()) * 3.6,
-        "mass_kg": truck.mass_kg,
-        "payload_kg": truck.trailer.payload_kg,
-    }
-    fuel_g = float(np.sum(df["fuel_rate_g_per_s"].to_numpy() * dt))
-    k.update(fuel_kpis(fuel_g, k["distance_km"], truck.trailer.payload_kg, fuel))
-    k["fuel_map_outside_s"] = float(np.sum(dt[df["fuel_map_outside"].to_numpy()]))
-    end_s = float(df["distance_m"].iloc[-1]) if n else 0.0
-    k["completed"] = bool(n and end_s >= route.distance_m[-1] - 0.5)
-    k["steps"] = int(n)
-    k["energy_balance_residual"] = energy_balance(df)["residual_rel"]
-    if truck.eaxle.enabled or truck.battery is not None:
-        k.update(electric_kpis(df, truck, energy, soc_start))
-        k.update(hybrid_fuel_kpis(df, truck, k, fuel, energy))
-    return k
+    electric = truck.eaxle.enabled or truck.battery is not None
+    return (TripSums(drive_mode, electric).add(df)
+            .kpis(truck, route, fuel, energy=energy, soc_start=soc_start))
 
 
-def hybrid_fuel_kpis(df, truck, k: dict, fuel: FuelSpec = DIESEL, energy=None) -> dict:
+def hybrid_fuel_kpis(sums: TripSums, truck, k: dict, fuel: FuelSpec = DIESEL,
+                     energy=None) -> dict:
     """A hybrid's fuel figures after its battery's balance: charge-sustaining, the fuel
     corrected by :func:`soc_correction` (``fuel_corrected_*``); plug-in, the grid energy that
-    recharges the battery, its cost and CO2 (``grid_*``)."""
+    recharges the battery, its cost and CO2 (``grid_*``). ``sums`` are the trip's, ``k`` its
+    KPIs so far."""
     mode = "charge_sustaining" if energy is None else energy.mode
     out = {"energy_mode": mode}
     if mode == "plug_in":
@@ -369,7 +507,7 @@ def hybrid_fuel_kpis(df, truck, k: dict, fuel: FuelSpec = DIESEL, energy=None) -
                     "soc_correction_g": 0.0})
         corrected = k["fuel_g"]
     else:
-        c = soc_correction(df, truck)
+        c = sums.soc_correction()
         out.update({key: val for key, val in c.items() if key != "battery_net_kwh"})
         corrected = k["fuel_g"] + c["soc_correction_g"]
     f = fuel_kpis(corrected, k["distance_km"], truck.trailer.payload_kg, fuel)

@@ -247,6 +247,8 @@ STATE: dict[str, tuple[Field, ...]] = {
         F("trailer_force_prev_n", "N", "net road force on the trailer tyres of the last "
           "step (load transfer)"),
         F("at_end", "-", "1: the trip is over", "i8"),
+        F("started", "-", "1: the loop has begun the trip, so a call with this state goes "
+          "on from where the last one stopped", "i8"),
     ),
     "engine": (
         F("speed_radps", "rad/s", "engine speed at the end of the last step"),

@@ -131,15 +131,20 @@ def stand(p, tb, st, sv, row):
 
 
 def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan):
-    """Simulate the whole route; fill ``out`` (zeroed, OUTPUT_DTYPE) record by record and
-    return the number of steps.
+    """Simulate the route; fill ``out`` (zeroed, OUTPUT_DTYPE) record by record and return
+    the number of steps.
+
+    The loop stops at the end of the trip or when ``out`` is full. Everything a step carries
+    to the next is in ``state``, ``step`` and ``mem``, so a call with the same three and a
+    fresh ``out`` goes on where the last one stopped: a trip runs in chunks of any size with
+    the same records as in one (``state`` zeroed starts the trip).
 
     Parameters
     ----------
     par : 1-element array of PARAMS_DTYPE
     fbuf, ibuf, index : the packed tables (:mod:`hatsim.sim.tables`)
     out : array of OUTPUT_DTYPE, zeroed; its length bounds the number of steps
-    state : 1-element array of STATE_DTYPE (initialised here)
+    state : 1-element array of STATE_DTYPE (zeroed: initialised here; else resumed)
     step : 1-element array of STEP_DTYPE (scratch; what the strategy sees)
     decide : the strategy's compiled decision (:data:`hatsim.strategies.base.DECIDE_SIG`)
     sdata, mem, plan : the strategy's parameters, memory and plan
@@ -158,7 +163,9 @@ def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan)
     # output (secondary); zero without a retarder
     t_ret_buf = np.zeros(tb.gearbox.ratios.size + 1)
     t_ret_in = scratch(t_ret_buf)
-    init_state(p, tb, st)
+    if st.vehicle.started == 0:
+        init_state(p, tb, st)
+        st.vehicle.started = 1
     k = 0
     while k < n_max and not st.vehicle.at_end:
         # ------------------------------------------------------------ locate

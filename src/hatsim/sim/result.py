@@ -14,14 +14,16 @@ if TYPE_CHECKING:
 
 @dataclass
 class Result:
-    """A simulation's time series (``df``, SI units, one row per step; powers are step means)
-    and its KPIs (``kpis``), with the inputs that produced them.
+    """A simulation's time series (``df``, SI units, one row per step or per output interval;
+    powers are means over a row's ``dt_s``) and its KPIs (``kpis``, always of every step),
+    with the inputs that produced them. ``df`` is None from
+    :func:`hatsim.sim.run.simulate_streamed`, whose rows went to its sink.
 
     ``units`` and ``docs`` give each column's unit and meaning
     (:data:`hatsim.sim.layout.OUTPUTS`).
     """
 
-    df: pd.DataFrame
+    df: pd.DataFrame | None
     kpis: dict
     truck: object
     route: object

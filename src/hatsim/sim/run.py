@@ -8,11 +8,13 @@ lets the strategy set itself up over the route, runs the compiled loop
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+
 import numpy as np
 from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
-from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, trip_kpis
+from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, TripSums
 from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.sim import layout
@@ -68,9 +70,23 @@ def soc_plan(truck: Truck, energy: EnergyOptions) -> tuple[float, float]:
     return b.soc_initial, b.soc_initial
 
 
-def run_records(truck: Truck, route: Route, strategy: Strategy, driver: Driver,
-                options: SimOptions, energy: EnergyOptions | None = None) -> np.ndarray:
-    """Run the loop and return its records (OUTPUT_DTYPE), one per step."""
+CHUNK_ROWS_MAX = 1 << 15
+"""Most records a chunk holds (32,768, about 12 MB): a longer trip runs in several chunks,
+so its records need bounded memory whatever the route's length when they are streamed
+(:func:`record_chunks`); a call of the loop per chunk costs microseconds."""
+
+
+def record_chunks(truck: Truck, route: Route, strategy: Strategy, driver: Driver,
+                  options: SimOptions, energy: EnergyOptions | None = None, *,
+                  chunk_rows: int | None = None) -> Iterator[np.ndarray]:
+    """Run the loop and yield its records (OUTPUT_DTYPE, one per step) chunk by chunk, in
+    order: the loop stops when a chunk is full and goes on from its state into the next
+    one, so the records are those of a run in one piece.
+
+    ``chunk_rows`` is the size of every chunk; by default the first is as long as the trip
+    is expected to be (so most trips are one chunk) and none is longer than
+    :data:`CHUNK_ROWS_MAX`. Each chunk is a new array the caller may keep.
+    """
     from hatsim.sim.loop import compiled_loop
 
     energy = energy if energy is not None else EnergyOptions()
@@ -84,26 +100,42 @@ def run_records(truck: Truck, route: Route, strategy: Strategy, driver: Driver,
     kernel = compiled_loop()
     # the class's compiled function itself (on an instance it would be bound as a method)
     decide = vars(strategy).get("decide", type(strategy).decide)
-    # rows: distance steps plus standing and slow time steps; grown if a trip needs more
-    n_rows = min(int(2.5 * route.length_m / options.ds_max_m
-                     + float(np.sum(route.stop_s)) / options.dt_max_s + 10_000),
-                 options.max_rows)
+    if chunk_rows is None:
+        # distance steps plus standing and slow time steps
+        chunk_rows = min(int(2.5 * route.length_m / options.ds_max_m
+                             + float(np.sum(route.stop_s)) / options.dt_max_s + 10_000),
+                         CHUNK_ROWS_MAX)
+    state, step, mem = layout.new_state(), layout.new_step(), mem.copy()
+    done_rows = 0
     while True:
-        out = np.zeros(n_rows, layout.OUTPUT_DTYPE)
-        n = kernel(li.params, li.fbuf, li.ibuf, li.index, out, layout.new_state(),
-                   layout.new_step(), decide, sdata, mem.copy(), plan)
-        if n < n_rows:
-            return out[:n]
-        if n_rows >= options.max_rows:
+        room = options.max_rows - done_rows
+        if room <= 0:
             raise HatsimInputError(f"the trip needs more than options.max_rows = "
                                    f"{options.max_rows} steps; raise it or the step lengths",
                                    field="options.max_rows")
-        n_rows = min(4 * n_rows, options.max_rows)
+        out = np.zeros(min(chunk_rows, room), layout.OUTPUT_DTYPE)
+        n = kernel(li.params, li.fbuf, li.ibuf, li.index, out, state, step, decide, sdata,
+                   mem, plan)
+        done_rows += n
+        if n:
+            yield out if n == out.size else out[:n]
+        if n < out.size or state[0]["vehicle"]["at_end"]:
+            return
+
+
+def run_records(truck: Truck, route: Route, strategy: Strategy, driver: Driver,
+                options: SimOptions, energy: EnergyOptions | None = None) -> np.ndarray:
+    """Run the loop and return its records (OUTPUT_DTYPE), one per step, in one array."""
+    chunks = list(record_chunks(truck, route, strategy, driver, options, energy))
+    if len(chunks) == 1:
+        return chunks[0]
+    return np.concatenate(chunks) if chunks else np.zeros(0, layout.OUTPUT_DTYPE)
 
 
 def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
              driver: Driver | dict | None = None, options: SimOptions | dict | None = None,
-             *, fuel: FuelSpec = DIESEL, energy: EnergyOptions | dict | None = None) -> Result:
+             *, fuel: FuelSpec = DIESEL, energy: EnergyOptions | dict | None = None,
+             output_interval: str | tuple[str, float] | None = None) -> Result:
     """Simulate ``truck`` following ``driver`` over ``route`` with an e-axle ``strategy``.
 
     Parameters
@@ -119,30 +151,48 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
         How fuel mass becomes litres and CO2 in the KPIs (default reference diesel B7).
     energy : EnergyOptions or dict, optional
         Charge-sustaining (default) or plug-in, and the grid's figures.
+    output_interval : str or (kind, value), optional
+        The time series' rows: every step (None, 'step'), or one row per interval of time
+        ('1s', '2min') or distance ('10m', '0.5km'), each merging its steps
+        (:mod:`hatsim.timeseries`: powers as means over the row's time, states at its end).
+        The KPIs are the steps' whatever the interval.
 
     Returns
     -------
     Result
-        ``df``: one row per step (SI units; power columns are step means), ``kpis``: trip KPIs.
+        ``df``: one row per step or interval (SI units; power columns are means over the
+        row's ``dt_s``), ``kpis``: trip KPIs.
         A truck that cannot hold the target speed slows down; ``speed_not_held`` and the KPI
         ``time_speed_not_held_s`` say so. If the trip cannot be finished (for example a grade
         the truck cannot climb), the KPI ``completed`` is False.
     """
     import pandas as pd      # here: the KPI-only path (simulate_kpis) does without it
 
-    df, kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
-                                                      fuel, energy, pd.DataFrame)
-    return Result(df=df, kpis=kpis, truck=truck, route=route, driver=driver, options=options,
-                  strategy=strategy.name)
+    from hatsim.timeseries import Decimator, parse_interval
+
+    if isinstance(output_interval, str) or output_interval is None:
+        output_interval = parse_interval(output_interval, field="output_interval")
+    rows = Decimator(output_interval)
+    kept: list[np.ndarray] = []
+    kpis, truck, strategy, driver, options = _run(
+        truck, route, strategy, driver, options, fuel, energy,
+        lambda chunk: kept.append(rows.feed(chunk)))
+    kept.append(rows.flush())
+    kept = [c for c in kept if c.size]
+    records = (kept[0] if len(kept) == 1 else np.concatenate(kept) if kept
+               else np.zeros(0, layout.OUTPUT_DTYPE))
+    del kept
+    return Result(df=pd.DataFrame(records), kpis=kpis, truck=truck, route=route,
+                  driver=driver, options=options, strategy=strategy.name)
 
 
 def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
                   driver: Driver | dict | None = None, options: SimOptions | dict | None = None,
                   *, fuel: FuelSpec = DIESEL,
                   energy: EnergyOptions | dict | None = None) -> tuple[dict, Truck]:
-    """The KPIs of :func:`simulate` without its time series: the same run, its KPIs read
-    from the loop's records (:class:`hatsim.kpis.RecordColumns`) without building a
-    DataFrame, the records dropped then (for sweeps of many runs).
+    """The KPIs of :func:`simulate` without its time series: the same run, its KPIs summed
+    chunk by chunk from the loop's records (:class:`hatsim.kpis.TripSums`), no DataFrame,
+    each chunk dropped when summed (for sweeps of many runs).
 
     Returns
     -------
@@ -151,14 +201,33 @@ def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
     truck : Truck
         The truck that ran (the strategy's vehicle: the conventional one strips the e-axle).
     """
-    _, kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy,
-                                   RecordColumns)
+    kpis, truck, _, _, _ = _run(truck, route, strategy, driver, options, fuel, energy, None)
     return kpis, truck
 
 
-def _run(truck, route, strategy, driver, options, fuel, energy, frame):
-    """The run behind :func:`simulate` and :func:`simulate_kpis`; ``frame`` turns the
-    records into what the KPIs read (a DataFrame, or :class:`hatsim.kpis.RecordColumns`)."""
+def simulate_streamed(truck: Truck, route: Route, strategy: Strategy | str = "none",
+                      driver: Driver | dict | None = None,
+                      options: SimOptions | dict | None = None, *,
+                      sink: Callable[[np.ndarray], object], fuel: FuelSpec = DIESEL,
+                      energy: EnergyOptions | dict | None = None) -> Result:
+    """:func:`simulate` with its records given to ``sink`` chunk by chunk (OUTPUT_DTYPE, the
+    trip's steps in order) as the loop makes them, none kept: memory stays bounded whatever
+    the route's length (:func:`hatsim.io.export.simulate_to_files` streams them to disk).
+
+    Returns
+    -------
+    Result
+        With ``df`` None.
+    """
+    kpis, truck, strategy, driver, options = _run(truck, route, strategy, driver, options,
+                                                  fuel, energy, sink)
+    return Result(df=None, kpis=kpis, truck=truck, route=route, driver=driver,
+                  options=options, strategy=strategy.name)
+
+
+def _run(truck, route, strategy, driver, options, fuel, energy, sink):
+    """The run behind :func:`simulate` and :func:`simulate_kpis`: the KPIs summed over the
+    record chunks, each chunk then given to ``sink`` (if any)."""
     if not isinstance(truck, Truck):
         raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
                                f", not {type(truck).__name__}", field="truck")
@@ -172,11 +241,13 @@ def _run(truck, route, strategy, driver, options, fuel, energy, frame):
     check_energy_mode(truck, energy)
     strategy = _strategy(strategy)
     truck = strategy.vehicle(truck)
-    records = run_records(truck, route, strategy, driver, options, energy)
-    df = frame(records)
-    soc_start, soc_target = soc_plan(truck, energy)
-    kpis = trip_kpis(df, truck, route, fuel, drive_mode=MODE_DRIVE, energy=energy,
-                     soc_start=soc_start)
+    sums = TripSums(MODE_DRIVE, electric=truck.eaxle.enabled or truck.battery is not None)
+    for chunk in record_chunks(truck, route, strategy, driver, options, energy):
+        sums.add(RecordColumns(chunk))
+        if sink is not None:
+            sink(chunk)
+    soc_start, _ = soc_plan(truck, energy)
+    kpis = sums.kpis(truck, route, fuel, energy=energy, soc_start=soc_start)
     kpis["strategy"] = strategy.name
     kpis.update(strategy.report())
-    return df, kpis, truck, strategy, driver, options
+    return kpis, truck, strategy, driver, options
