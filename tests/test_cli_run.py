@@ -158,3 +158,86 @@ def test_usage_errors_are_one_line_exit_2(capsys, args, text):
     assert ei.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("hatsim: error: ") and text in err and len(err.splitlines()) == 1
+
+
+def test_streamed_files_are_those_of_the_whole_series(tmp_path):
+    """`run` streams the time series to disk as the loop goes: the CSV is byte for byte the
+    one a whole DataFrame writes, the Parquet file reads back as that DataFrame, and the
+    KPIs are simulate()'s."""
+    from hatsim.io.export import simulate_to_files, timeseries_writers
+    from hatsim.io.scenario import load_scenario
+    from hatsim.sim import simulate
+
+    sc = load_scenario(EXAMPLE)
+    args = (sc.truck, sc.route, sc.strategy, sc.driver, sc.options)
+    whole = simulate(*args, energy=sc.energy)
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    for name, write in timeseries_writers(whole.df, whole.kpis).items():
+        write(tmp_path / "a" / name)
+    streamed = simulate_to_files(tmp_path / "b", *args, energy=sc.energy, preview_rows=500)
+    assert (tmp_path / "b" / "timeseries.csv").read_bytes() == \
+        (tmp_path / "a" / "timeseries.csv").read_bytes()
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "b" / "timeseries.parquet"),
+                                  whole.df)
+    assert streamed.kpis == pytest.approx(whole.kpis, nan_ok=True) or all(
+        streamed.kpis[k] == whole.kpis[k] for k in whole.kpis if whole.kpis[k] == whole.kpis[k])
+    # the figures' series is bounded and keeps the trip's time and fuel
+    assert 250 <= len(streamed.df) <= 500 + 8
+    assert streamed.df["dt_s"].sum() == pytest.approx(whole.df["dt_s"].sum(), rel=1e-12)
+    fuel = (whole.df["fuel_rate_g_per_s"] * whole.df["dt_s"]).sum()
+    assert (streamed.df["fuel_rate_g_per_s"] * streamed.df["dt_s"]).sum() == \
+        pytest.approx(fuel, rel=1e-12)
+
+
+def test_run_output_interval(tmp_path, capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(tmp_path), "--json", "--no-figure",
+              "--output-interval", "5s"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    df = pd.read_csv(tmp_path / "timeseries.csv")
+    assert abs(len(df) - k["trip_time_s"] / 5.0) <= 2
+    assert df["dt_s"].max() <= 5.0 + 0.5
+    assert (df["fuel_rate_g_per_s"] * df["dt_s"]).sum() == pytest.approx(k["fuel_g"],
+                                                                         rel=1e-6)
+    assert df["time_s"].iloc[-1] == pytest.approx(k["trip_time_s"], rel=1e-6)
+
+
+@pytest.mark.parametrize("interval, text", [("fast", "--output-interval = 'fast' is not"),
+                                            ("0s", "outside [0.001, 3600] s")])
+def test_run_bad_output_interval_writes_nothing(tmp_path, capsys, interval, text):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(out), "--no-figure",
+              "--output-interval", interval])
+    assert ei.value.code == 2
+    assert text in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_run_interrupted_while_streaming_leaves_out_as_it_was(tmp_path, monkeypatch):
+    """A failure in the middle of the streamed simulation (here the CSV writer's) leaves
+    --out as it was: the earlier files kept, no half-written series."""
+    from hatsim.io import export
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "timeseries.csv").write_text("old\n")
+    calls = []
+    real = export.TimeseriesFiles.write
+
+    def failing(self, records):
+        calls.append(len(records))
+        if len(calls) > 1:
+            raise OSError(28, "No space left on device")
+        real(self, records)
+
+    monkeypatch.setattr(export.TimeseriesFiles, "write", failing)
+    monkeypatch.setattr("hatsim.sim.run.CHUNK_ROWS_MAX", 1000)
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(EXAMPLE), "--out", str(out), "--no-figure"])
+    assert ei.value.code == 2
+    assert len(calls) == 2
+    assert sorted(p.name for p in out.iterdir()) == ["timeseries.csv"]
+    assert (out / "timeseries.csv").read_text() == "old\n"

@@ -102,12 +102,15 @@ def paper(
             typer.echo(f"\nwrote {out / 'paper_fig4.png'} and {out / 'paper_series.csv'}")
 
 
-def _run_writers(res, kpis: dict, title: str, source, figure: bool) -> dict:
-    """The files of one run's --out: the time series and ``kpis``, and with ``figure`` the
-    figures and report.html (``source``: the scenario or VECTO job the report echoes)."""
-    from hatsim.io.export import timeseries_writers
+def _run_writers(res, kpis: dict, title: str, source, figure: bool,
+                 timeseries: bool = True) -> dict:
+    """The files of one run's --out: the time series (unless ``timeseries`` is False: they
+    were streamed) and ``kpis``, and with ``figure`` the figures and report.html
+    (``source``: the scenario or VECTO job the report echoes)."""
+    from hatsim.io.export import dumps, timeseries_writers
 
-    writers = timeseries_writers(res.df, kpis)
+    writers = (timeseries_writers(res.df, kpis) if timeseries
+               else {"kpis.json": lambda p: p.write_text(dumps(kpis) + "\n")})
     if figure:
         from hatsim.report.figures import timeseries_figure
         from hatsim.report.html import report_writers
@@ -124,6 +127,11 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Also print the KPIs as JSON."),
     figure: bool = typer.Option(True, "--figure/--no-figure", help="Write the figures "
                                 "(PNG) and report.html."),
+    output_interval: str = typer.Option("step", "--output-interval", help="Rows of the "
+                                        "time series: every step ('step'), or one per time "
+                                        "('1s', '2min') or distance ('10m', '0.5km'), its "
+                                        "powers the means over the row. The KPIs are the "
+                                        "steps' whatever it is."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (there is none "
                                "either when stderr is not a terminal)."),
 ):
@@ -132,28 +140,36 @@ def run(
     Writes timeseries.parquet, timeseries.csv and kpis.json into --out, and the figures
     (timeseries.png, speed.png, elevation.png, power.png, soc.png with a battery, fuel.png,
     axle_loads.png) and report.html, a self-contained report (KPIs, figures, the scenario,
-    the checksums of its files).
+    the checksums of its files). The time series is written as the simulation goes, so a
+    route of any length runs in bounded memory; the figures of a series longer than 20,000
+    rows are drawn from it merged to at most that many rows.
     """
     from hatsim.progress import Phases, wanted
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
-        from hatsim.io.export import dumps, write_atomically
+        from hatsim.io.export import (TIMESERIES_FORMATS, atomic_output, dumps,
+                                      simulate_to_files)
         from hatsim.io.scenario import load_scenario
-        from hatsim.sim import simulate
+        from hatsim.timeseries import parse_interval
 
         try:
             sc = load_scenario(scenario)
-            phases.start("simulating")
-            try:
-                res = simulate(sc.truck, sc.route, sc.strategy, sc.driver, sc.options,
-                               energy=sc.energy)
-            except HatsimInputError as exc:       # what only the whole scenario shows
-                raise HatsimInputError(str(exc), source=str(scenario),
-                                       field=exc.field) from None
-            writers = _run_writers(res, res.kpis, sc.name, sc, figure)
-            phases.add(len(writers))
-            write_atomically(out, writers, on_file=lambda n: phases.start(f"writing {n}"))
+            interval = parse_interval(output_interval)
+            with atomic_output(out, tuple(TIMESERIES_FORMATS.values()) + ("kpis.json",)) as box:
+                phases.start("simulating, writing the time series")
+                try:
+                    res = simulate_to_files(box.tmp, sc.truck, sc.route, sc.strategy,
+                                            sc.driver, sc.options, energy=sc.energy,
+                                            output_interval=interval)
+                except HatsimInputError as exc:       # what only the whole scenario shows
+                    raise HatsimInputError(str(exc), source=str(scenario),
+                                           field=exc.field) from None
+                writers = _run_writers(res, res.kpis, sc.name, sc, figure, timeseries=False)
+                phases.add(len(writers))
+                for name, write in writers.items():
+                    phases.start(f"writing {name}")
+                    write(box.tmp / name)
         except HatsimInputError as exc:
             _fail(exc)
     _fail_if_incomplete(res, str(scenario), out)
