@@ -279,6 +279,9 @@ def brake_distance_table(accel_table, v_max=70.0, dv=0.05):
 ROAD_CACHE_SIZE = 8
 """Road and driver blocks kept (:func:`_road_and_driver`): a sweep over trucks on one road
 with one driver builds them once; each holds some ten arrays of the route's length."""
+ROAD_CACHE_MAX_SAMPLES = 200_000
+"""Routes with more samples are not cached: their blocks (about 80 bytes a sample) would be
+held twice beside the packed tables, and building them is short beside their run."""
 _ROAD_CACHE: OrderedDict = OrderedDict()
 _ROUTE_TOKENS: dict = {}
 _TOKENS = itertools.count()
@@ -307,7 +310,7 @@ def route_token(route: Route) -> int | None:
 def _road_and_driver(route: Route, driver: Driver, top_mps=math.inf):
     """The road and driver table groups and the time limit of a run (cached per route
     object, driver and top speed; the arrays read-only, the dicts the caller's own)."""
-    token = route_token(route)
+    token = route_token(route) if route.distance_m.size <= ROAD_CACHE_MAX_SAMPLES else None
     key = None if token is None else (token, driver.model_dump_json(), float(top_mps))
     hit = _ROAD_CACHE.get(key) if key is not None else None
     if hit is None:
@@ -440,10 +443,15 @@ def _engine_driveline_cached(engine_json: str, driveline_json: str, options_json
 
 
 def _inputs(params: dict, tabs: dict) -> LoopInputs:
+    """The parameter record and the packed tables (``tabs`` is emptied)."""
     par = layout.new_params()
     for group, values in params.items():
         _fill(par[0], group, values)
-    fbuf, ibuf, index = tables.pack(tabs)
+    # group dicts of this call's own (``tabs`` is emptied): packing empties them, so a table
+    # no cache holds (a long route's, ROAD_CACHE_MAX_SAMPLES) is freed once it is packed
+    own = {g: dict(t) for g, t in tabs.items()}
+    tabs.clear()
+    fbuf, ibuf, index = tables.pack(own, release=True)
     return LoopInputs(par, fbuf, ibuf, index)
 
 
@@ -463,6 +471,7 @@ def loop_inputs(truck: Truck, route: Route, driver: Driver, options: SimOptions,
                      "t_end_max_s": t_end_max}
     tabs["road"] = road
     tabs["driver"] = drv
+    del road, drv
     return _inputs(params, tabs)
 
 

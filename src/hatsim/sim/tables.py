@@ -22,7 +22,7 @@ INDEX_COLUMNS = 5
 """Columns of the index: buffer (0 float, 1 int), offset, and up to three dimensions."""
 
 
-def pack(arrays: dict[str, dict[str, np.ndarray]]):
+def pack(arrays: dict[str, dict[str, np.ndarray]], *, release: bool = False):
     """Pack the tables into (float buffer, int buffer, index).
 
     Parameters
@@ -31,6 +31,10 @@ def pack(arrays: dict[str, dict[str, np.ndarray]]):
         ``{group: {name: array}}`` holding every table of
         :data:`hatsim.sim.layout.TABLE_GROUPS`, each with the declared number of
         dimensions (an empty array where a truck has nothing to put).
+    release : bool
+        Drop each table from its group's dict once it is copied into the buffers, so a long
+        route's tables are not held twice while they are packed (the caller's dicts are
+        emptied).
 
     Returns
     -------
@@ -38,8 +42,6 @@ def pack(arrays: dict[str, dict[str, np.ndarray]]):
     """
     tables = layout.table_list()
     index = np.zeros((len(tables), INDEX_COLUMNS), dtype=np.int64)
-    fparts, iparts = [], []
-    foff = ioff = 0
     missing = [f"{g}.{n}" for g, n, _ in tables if n not in arrays.get(g, {})]
     if missing:
         raise ValueError(f"tables missing: {', '.join(missing)}")
@@ -47,24 +49,30 @@ def pack(arrays: dict[str, dict[str, np.ndarray]]):
              if (g, n) not in {(g2, n2) for g2, n2, _ in tables}]
     if extra:
         raise ValueError(f"tables not declared in hatsim.sim.layout: {', '.join(extra)}")
+    foff = ioff = 0
     for k, (group, name, tab) in enumerate(tables):
         a = np.asarray(arrays[group][name])
         if a.ndim != tab.ndim:
             raise ValueError(f"table {group}.{name} has {a.ndim} dimensions, declared "
                              f"{tab.ndim}")
         is_int = np.dtype(tab.dtype).kind == "i"
-        a = np.ascontiguousarray(a, dtype=np.int64 if is_int else np.float64)
         index[k, 0] = 1 if is_int else 0
         index[k, 1] = ioff if is_int else foff
         index[k, 2:2 + a.ndim] = a.shape
-        (iparts if is_int else fparts).append(a.ravel())
         if is_int:
             ioff += a.size
         else:
             foff += a.size
-    fbuf = np.concatenate(fparts) if fparts else np.zeros(0)
-    ibuf = np.concatenate(iparts) if iparts else np.zeros(0, dtype=np.int64)
-    return fbuf, ibuf.astype(np.int64), index
+    fbuf = np.empty(foff)
+    ibuf = np.empty(ioff, dtype=np.int64)
+    for k, (group, name, _) in enumerate(tables):
+        buf = ibuf if index[k, 0] else fbuf
+        a = np.asarray(arrays[group][name])
+        buf[index[k, 1]:index[k, 1] + a.size] = a.ravel()
+        if release:
+            del arrays[group][name]
+        del a
+    return fbuf, ibuf, index
 
 
 def views(fbuf, ibuf, index) -> layout.Tables:
