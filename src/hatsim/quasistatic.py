@@ -9,9 +9,9 @@ regeneration in the paper: the negative energy is reported, not stored.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from hatsim.errors import HatsimInputError
 from hatsim.kpis import quasistatic_kpis
@@ -19,6 +19,9 @@ from hatsim.physics import powerbalance as pb
 from hatsim.physics.loads import wheel_tangential_speed
 from hatsim.road import Route
 from hatsim.vehicle import Truck
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -105,6 +108,8 @@ def run_quasistatic(truck: Truck, route: Route, speed_mps: float) -> QuasiStatic
     t3 = pb.wheel_torque(f3, truck.tyres_trailer.rolling_radius_m)
     f2 = float(pb.wheel_force(p_c, vt))
     t2 = pb.wheel_torque(f2, truck.tyres_drive.rolling_radius_m)
+
+    import pandas as pd      # here: the simulator imports this module for cd_area_curve alone
 
     s = route.distance_m
     series = pd.DataFrame({

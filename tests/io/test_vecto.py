@@ -550,6 +550,19 @@ def test_csv_rows_too_short(tmp_path):
         read(p)
 
 
+def test_csv_cells_are_the_stripped_text_and_empty_past_a_short_row(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("a , b,c\n 1 ,x y,\t3\n4,5\n\n6 ,7, 8 \n")
+    t = vecto.read_vecto_csv(p)
+    assert t.header == ("a", "b", "c") and t.line_numbers.tolist() == [2, 3, 5]
+    assert t.cells().tolist() == [["1", "x y", "3"], ["4", "5", ""], ["6", "7", "8"]]
+    assert t.cells([2, 0]).tolist() == [["3", "1"], ["", "4"], ["8", "6"]]
+    assert t.row_cells() == [["1", "x y", "3"], ["4", "5"], ["6", "7", "8"]]
+    np.testing.assert_array_equal(t.floats([0], ["a"])[:, 0], [1, 4, 6])
+    with pytest.raises(HatsimInputError, match=r"line 3: 2 columns, expected at least 3"):
+        t.floats([2, 0], ["c", "a"])
+
+
 def test_header_of_numbers_in_a_job_file(paths, truck_copy):
     fld = truck_copy / f"{JOB}.vfld"
     _edit_rows(lambda L: L[1:])(fld)

@@ -22,35 +22,27 @@ results) goes through :func:`read_vecto_csv`, which applies one set of rules
 - A file's shape (header, cells per row) is checked before its values, so a short row is
   reported before a bad cell on an earlier line.
 
-pandas reads the rows. Where the columns hold only numbers in decimal notation, its float
-converter reads them as ``float`` does (correctly rounded); any other text (a letter, a
-non-ASCII digit) is converted by ``float`` itself.
+The rows are split on their commas and every cell asked for is converted by ``float`` itself
+(correctly rounded), with numpy holding the result: no data-frame library is imported, so
+that a command that only reads VECTO files and simulates (``hatsim vecto`` without
+``--out``) starts quickly.
 """
 
 from __future__ import annotations
 
-import csv
-import io
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from hatsim.errors import HatsimInputError
 
 __all__ = ["VectoCsv", "read_text", "read_vecto_csv"]
 
 _SPACE_AROUND_COMMA = re.compile(r"\s*,\s*")
-_OTHER_THAN_DIGITS = re.compile(r"[^0-9.eE+\-,\n]")
-"""A character that is not part of a number in decimal notation, a comma or a line break."""
-
-# pandas 3.1 reads every float as ``float`` does (correctly rounded); before 3.1 only the
-# 'round_trip' converter did (the keyword is deprecated from 3.1 on).
-_EXACT_FLOATS = ({} if tuple(int(x) for x in re.findall(r"\d+", pd.__version__)[:2]) >= (3, 1)
-                 else {"float_precision": "round_trip"})
 
 
 def read_text(path: str | Path, missing: str = "file not found") -> str:
@@ -96,15 +88,12 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _to_float(cell) -> float:
+def _to_float(cell: str) -> float:
     """``float(cell)``, NaN where the cell is no number."""
     try:
         return float(cell)
-    except (TypeError, ValueError):
-        return float("nan")
-
-
-_to_floats = np.frompyfunc(_to_float, 1, 1)
+    except ValueError:
+        return math.nan
 
 
 @dataclass(frozen=True)
@@ -136,23 +125,24 @@ class VectoCsv:
     def __len__(self) -> int:
         return len(self.rows)
 
-    def _block(self) -> str:
-        """The data rows as one text, without whitespace around the commas."""
+    def _split(self) -> list[list[str]]:
+        """The data rows' cells, stripped (the rows are; whitespace around commas goes)."""
         block = "\n".join(self.rows)
         if " " in block or "\t" in block:
             block = _SPACE_AROUND_COMMA.sub(",", block)
-        return block
+        return [r.split(",") for r in block.split("\n")]
 
-    def _read(self, block: str, columns: list[int], dtype) -> np.ndarray:
-        """pandas' reading of the given columns of ``block``, shape (rows, columns)."""
-        width = max(len(self.header), int(self.ncells.max()), max(columns) + 1)
-        wanted = sorted(set(columns))
-        frame = pd.read_csv(io.StringIO(block), header=None, names=range(width),
-                            usecols=None if len(wanted) == width else wanted, dtype=dtype,
-                            na_filter=False, quoting=csv.QUOTE_NONE, skip_blank_lines=False,
-                            engine="c", **_EXACT_FLOATS)
-        values = frame.to_numpy(dtype=dtype)
-        return values if wanted == columns else values[:, np.searchsorted(wanted, columns)]
+    def _columns(self, columns: list[int]) -> list[list[str]]:
+        """The text of each of ``columns`` (a list of cells per column, ``""`` where a row is
+        shorter than the column)."""
+        split = self._split()
+        out = []
+        for c in columns:
+            try:
+                out.append([r[c] for r in split])
+            except IndexError:
+                out.append([r[c] if c < len(r) else "" for r in split])
+        return out
 
     def cells(self, columns: Sequence[int] | None = None) -> np.ndarray:
         """The stripped text of the given columns (by position, from 0) of every row.
@@ -169,9 +159,11 @@ class VectoCsv:
         """
         width = max(len(self.header), int(self.ncells.max(initial=0)))
         cols = list(range(width)) if columns is None else [int(c) for c in columns]
-        if not self.rows or not cols:
-            return np.empty((len(self.rows), len(cols)), dtype=object)
-        return self._read(self._block(), cols, object)
+        table = np.empty((len(self.rows), len(cols)), dtype=object)
+        if self.rows and cols:
+            for j, col in enumerate(self._columns(cols)):
+                table[:, j] = col
+        return table
 
     def row_cells(self) -> list[list[str]]:
         """Every data row as its list of stripped cells (as many as the row has)."""
@@ -226,23 +218,15 @@ class VectoCsv:
         self.require_cells(max(cols) + 1 if cols else 0, [names[k] for k in order])
         if not self.rows or not cols:
             return np.empty((len(self.rows), len(cols)))
-        block = self._block()
-        values = raw = None
-        if not _OTHER_THAN_DIGITS.search(block):
-            # plain decimal notation: pandas reads it as float does
+        values = np.empty((len(self.rows), len(cols)))
+        for j, col in enumerate(self._columns(cols)):
             try:
-                values = self._read(block, cols, np.float64)
-            except ValueError:
-                pass
-        if values is None:
-            raw = self._read(block, cols, object)
-            try:
-                values = raw.astype(np.float64)
-            except ValueError:
-                values = _to_floats(raw).astype(np.float64)
+                values[:, j] = np.fromiter(map(float, col), np.float64, len(col))
+            except ValueError:               # a cell that is no number: NaN, reported below
+                values[:, j] = np.fromiter(map(_to_float, col), np.float64, len(col))
         bad = ~np.isfinite(values)
         if bad.any():
-            raw = self.cells(cols) if raw is None else raw
+            raw = self.cells(cols)
             i = int(np.flatnonzero(bad.any(axis=1))[0])
             j = int(np.flatnonzero(bad[i])[0])
             raise HatsimInputError(f"line {self.line_numbers[i]}, column {labels[j]}: "

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from hatsim.errors import HatsimInputError
 from hatsim.io.vecto.csvfile import read_vecto_csv
 from hatsim.io.vecto.declaration import LOADINGS, mission_from_cycle_name, norm_key
+
+if TYPE_CHECKING:       # pandas loads when a result file is read: a job's run needs none
+    import pandas as pd
 
 __all__ = ["VMOD_REQUIRED", "VSUM_REQUIRED", "VSUM_TEXT_COLUMNS", "VsumKey", "read_vmod",
            "read_vsum", "vsum_row"]
@@ -79,6 +82,8 @@ def _read_results(path: Path, required: tuple[str, ...], text_cols=()) -> pd.Dat
                                "not a number", source=str(path), field=h) from None
     columns = {h: cells[:, j].tolist() for j, h in enumerate(header) if h in text_cols}
     columns.update({header[j]: values[:, k] for k, j in enumerate(numeric)})
+    import pandas as pd
+
     return pd.DataFrame(columns, columns=header)
 
 
