@@ -15,14 +15,14 @@ from hatsim.cli import main
 HEAVY = ("pandas", "matplotlib", "numba", "llvmlite", "scipy", "pyarrow")
 
 
-def _imported_by(args: list[str], full: bool = False) -> set[str]:
+def _imported_by(args: list[str], full: bool = False, timeout: float = 300) -> set[str]:
     """The top-level packages (``full``: all modules) a fresh interpreter has loaded after
     `hatsim ARGS`."""
     name = "m" if full else "m.split('.')[0]"
     code = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n"
             "    pass\nprint(' '.join(sorted({%s for m in sys.modules})))" % (args, name))
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       timeout=300, check=True)
+                       timeout=timeout, check=True)
     return set(p.stdout.splitlines()[-1].split())
 
 
@@ -40,6 +40,30 @@ def test_presets_imports_no_data_frame_plotting_or_compiler():
     unneeded = {"hatsim.physics.driveline", "hatsim.physics.fuel_lookup", "hatsim.sim",
                 "hatsim.strategies", "hatsim.io.export"}
     assert not full & unneeded, full & unneeded
+
+
+def test_vecto_without_out_imports_no_data_frame_or_plotting_library(vecto_dir):
+    """`hatsim vecto` without --out prints KPIs only: it reads the VECTO files with numpy
+    and runs the KPI-only simulation, so pandas (and pyarrow behind it) and matplotlib stay
+    unloaded; numba (the compiled loop) is expected."""
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
+    for extra in ([], ["--json"]):
+        mods = _imported_by(["vecto", str(job), "--cycle", str(cycle), "--loading",
+                             "reference", *extra], timeout=900)
+        assert "numba" in mods                   # it did simulate
+        assert not mods & {"pandas", "matplotlib", "pyarrow"}, mods
+
+
+def test_reading_vecto_files_imports_no_data_frame_library(vecto_dir):
+    code = ("import sys\nfrom hatsim.io.vecto import read_cycle, read_vmap\n"
+            f"read_cycle({str(vecto_dir / 'cycles' / 'Regional_Delivery.vdri')!r})\n"
+            f"read_vmap({str(vecto_dir / '40t_truck' / '40t_Long_Haul_Truck.vmap')!r})\n"
+            "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, check=True)
+    mods = set(p.stdout.split())
+    assert not mods & {"pandas", "pyarrow", "matplotlib", "numba", "scipy"}, mods
 
 
 def test_presets_lists_every_preset_with_its_ratings(capsys):
@@ -108,6 +132,38 @@ def test_template_defaults_are_the_models(capsys, tmp_path):
     assert set(data["options"]) == set(SimOptions.model_fields)
     sc = hatsim.load_scenario(path)
     assert (sc.driver, sc.options, sc.energy) == (Driver(), SimOptions(), EnergyOptions())
+
+
+def test_template_reads_the_field_docstrings_itself():
+    """The models leave their field docstrings to the template (pydantic's
+    use_attribute_docstrings would parse every class's source on import): it finds them,
+    a class's own over its bases', and an explicit description first."""
+    from pydantic import Field
+
+    from hatsim.io.template import attribute_docs, model_lines
+    from hatsim.vehicle import Model, Tyres
+
+    assert Tyres.model_fields["slip"].description is None
+    assert attribute_docs(Tyres)["slip"].startswith("Constant longitudinal slip e of Eq. 12")
+    assert "rr_a" not in attribute_docs(Tyres)         # no docstring below it
+
+    class Base(Model):
+        a: float = 1.0
+        """base a"""
+        b: float = 2.0
+        """base b"""
+
+    class Child(Base):
+        b: float = 3.0
+        """child b"""
+        c: float = Field(4.0, description="explicit c")
+        """docstring c"""
+
+    assert attribute_docs(Child) == {"a": "base a", "b": "child b", "c": "docstring c"}
+    text = "\n".join(model_lines(Child, "child"))
+    for doc in ("base a", "child b", "explicit c"):
+        assert doc in text
+    assert "docstring c" not in text
 
 
 def test_scenario_without_template_is_one_line_exit_2(capsys):

@@ -84,6 +84,21 @@ def test_cli_vecto_json_keys(vecto_dir, capsys):
     assert k["mass_kg"] == 14600 and k["loading_kg"] == 12900
 
 
+def test_kpis_without_the_time_series_are_the_full_runs(runs, vecto_dir):
+    """`hatsim vecto` without --out runs simulate_vecto(series=False), which builds no
+    DataFrame: its KPIs are those of the full run, value for value."""
+    from hatsim.vecto_run import TripKpis, load_vecto, simulate_vecto
+
+    job = load_vecto(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
+                     vecto_dir / "cycles" / "Regional_Delivery.vdri", "reference")
+    res, k = simulate_vecto(job, series=False)
+    assert isinstance(res, TripKpis) and res.route is job.route
+    full = runs["reference"][0]
+    assert list(k) == list(full)
+    for key, value in full.items():
+        assert k[key] == value or (value != value and k[key] != k[key]), key
+
+
 @pytest.mark.parametrize("args, text", [
     (["--loading", "half"], "--loading = 'half'"),
     (["--cycle", "/nonexistent/x.vdri"], "cycle file not found"),

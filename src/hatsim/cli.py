@@ -289,7 +289,8 @@ def vecto(
             for note in vjob.notes:
                 typer.echo(f"hatsim: note: {note}", err=True)
             phases.start("simulating")
-            res, k = simulate_vecto(vjob)
+            # without --out only the KPIs are printed: no time series, so no pandas to import
+            res, k = simulate_vecto(vjob, series=out is not None)
             if out is not None:
                 from hatsim.vecto_run import job_source
 

@@ -28,7 +28,10 @@ from pydantic import ValidationError
 from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.kpis import VECTO_DIESEL, FuelSpec, vecto_summary
 from hatsim.params import Driver, SimOptions
+from hatsim.road import Route
 from hatsim.sim import Result, simulate
+from hatsim.sim.run import simulate_kpis
+from hatsim.vehicle import Truck
 
 
 def vecto_driver(job) -> Driver:
@@ -57,7 +60,7 @@ def vecto_options(**overrides) -> SimOptions:
         raise from_validation_error(exc, source="run_vecto options") from None
 
 
-def vsum_kpis(res: Result, job) -> dict:
+def vsum_kpis(res: Result | TripKpis, job) -> dict:
     """The trip as VECTO's .vsum columns (:func:`hatsim.kpis.vecto_summary`), with the job's
     masses, WHTC factor and notes."""
     out = vecto_summary(res.kpis, mass_kg=job.curb_mass_kg + job.trailer_mass_kg,
@@ -97,12 +100,31 @@ def load_vecto(job_path, cycle_path, loading: str | None = None,
                           loading_kg=loading_kg, cycle_path=cycle_path, rrc_per_axle=False)
 
 
-def simulate_vecto(job, options: SimOptions | None = None):
+@dataclass(frozen=True)
+class TripKpis:
+    """A run's KPIs without its time series (:func:`simulate_vecto` with ``series=False``):
+    ``kpis`` as ``Result.kpis``, with the truck and route that ran."""
+
+    kpis: dict
+    truck: Truck
+    route: Route
+
+
+def simulate_vecto(job, options: SimOptions | None = None, *, series: bool = True):
     """Simulate a loaded job (:func:`load_vecto`) on its cycle with VECTO's driver and
-    ``options`` (default :func:`vecto_options`); returns ``(result, vsum_kpis)``."""
+    ``options`` (default :func:`vecto_options`); returns ``(result, vsum_kpis)``.
+
+    ``result`` is a :class:`hatsim.sim.Result` (the time series and the KPIs), or with
+    ``series=False`` a :class:`TripKpis`: the same run and the same KPIs, without building
+    the time series (:func:`hatsim.sim.run.simulate_kpis`, which needs no pandas)."""
     options = vecto_options() if options is None else options
     fuel = FuelSpec(VECTO_DIESEL.name, job.fuel_density_kg_per_l, job.co2_per_kg_fuel)
-    res = simulate(job.truck, job.route, "none", vecto_driver(job), options, fuel=fuel)
+    if series:
+        res = simulate(job.truck, job.route, "none", vecto_driver(job), options, fuel=fuel)
+    else:
+        kpis, truck = simulate_kpis(job.truck, job.route, "none", vecto_driver(job), options,
+                                    fuel=fuel)
+        res = TripKpis(kpis=kpis, truck=truck, route=job.route)
     return res, vsum_kpis(res, job)
 
 
