@@ -93,10 +93,14 @@ Finite = bounded(None, None)
 
 
 class Model(BaseModel):
-    """Base of all parameter models: frozen, no unknown fields."""
+    """Base of all parameter models: frozen, no unknown fields.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True,
-                              use_attribute_docstrings=True)
+    A field's docstring (the string below it) documents it; pydantic is not asked to copy it
+    into the field's description (``use_attribute_docstrings`` parses each class's source
+    on import, a sizeable share of a command's start-up):
+    :func:`hatsim.io.template.attribute_docs` reads them for the scenario template."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 
 
 def _field_error(model: str, loc: str | tuple, value, message: str) -> ValidationError:

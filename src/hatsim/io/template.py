@@ -11,9 +11,12 @@ registry. Only ``[truck] preset`` and ``[route] kind`` are set, so the template 
 
 from __future__ import annotations
 
+import ast
+import functools
 import inspect
 import json
 import math
+import textwrap
 import types
 import typing
 
@@ -64,6 +67,38 @@ def _allowed(info) -> str:
 
 def _doc(text: str | None) -> str:
     return " ".join((text or "").split())
+
+
+@functools.cache
+def attribute_docs(model: type[BaseModel]) -> dict[str, str]:
+    """The docstrings of a model's fields: the string literal right below ``name: type =
+    default`` in the class body, a class's own over its bases' (as pydantic's
+    ``use_attribute_docstrings`` reads them).
+
+    The models do not ask pydantic to collect them: it reads and parses every class's source
+    when the class is created, a sizeable share of the start-up of every command
+    (``hatsim presets``), for a text only this template prints.
+    """
+    docs: dict[str, str] = {}
+    for cls in reversed(model.__mro__):
+        if cls is BaseModel or not issubclass(cls, BaseModel):
+            continue
+        try:
+            tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+        except (OSError, TypeError, SyntaxError):      # no source (a frozen install)
+            continue
+        body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+        for field, doc in zip(body, body[1:]):
+            if (isinstance(field, ast.AnnAssign) and isinstance(field.target, ast.Name)
+                    and isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant)
+                    and isinstance(doc.value.value, str)):
+                docs[field.target.id] = inspect.cleandoc(doc.value.value)
+    return docs
+
+
+def _field_doc(model: type[BaseModel], name: str, info) -> str:
+    """A field's description (``Field(description=...)``), else its attribute docstring."""
+    return _doc(info.description or attribute_docs(model).get(name))
 
 
 def _wrap(text: str, prefix: str = "# ") -> list[str]:
@@ -118,12 +153,12 @@ def model_lines(model: type[BaseModel], table: str, instance: BaseModel | None =
             fields = ", ".join(items.model_fields)
             value = toml_value([m.model_dump() for m in default]) if default else None
             lines.append(f"# {name} = [{{ {fields} }}, ...]")
-            lines += _wrap(_doc(info.description) or f"a list of {items.__name__} tables",
+            lines += _wrap(_field_doc(model, name, info) or f"a list of {items.__name__} tables",
                            "#     ")
             continue
         value = toml_value(default)
         allowed = _allowed(info)
-        doc = _doc(info.description)
+        doc = _field_doc(model, name, info)
         note = "; ".join(x for x in (allowed and f"allowed {allowed}", doc) if x)
         if value is None:
             what = "required" if info.is_required() else "not set by default"
@@ -133,7 +168,7 @@ def model_lines(model: type[BaseModel], table: str, instance: BaseModel | None =
         lines += _wrap(note, "#     ")
     for name, sub, value, info in subs:
         lines.append("")
-        doc = _doc(info.description) or (sub.__doc__ or "").strip().splitlines()[0]
+        doc = _field_doc(model, name, info) or (sub.__doc__ or "").strip().splitlines()[0]
         lines += _wrap(f"{table}.{name}: {doc}")
         lines += model_lines(sub, f"{table}.{name}", value, header=False)
     return lines
