@@ -66,6 +66,29 @@ def test_reading_vecto_files_imports_no_data_frame_library(vecto_dir):
     assert not mods & {"pandas", "pyarrow", "matplotlib", "numba", "scipy"}, mods
 
 
+def test_the_program_ends_at_once_with_its_output_status_and_atexit_functions(tmp_path):
+    """As the program, main() ends the process without the interpreter's teardown
+    (cli._exit_at_once), with the output flushed, the exit status kept and the atexit
+    functions run; called with argv it raises SystemExit as before."""
+    code = ("import atexit, sys\nfrom hatsim.cli import main\n"
+            "atexit.register(lambda: print('atexit ran', file=sys.stderr))\n"
+            "sys.argv = ['hatsim'] + sys.argv[1:]\nmain()\nprint('not reached')")
+    ok = subprocess.run([sys.executable, "-c", code, "presets", "--json"],
+                        capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0 and "not reached" not in ok.stdout
+    assert set(json.loads(ok.stdout)) == {"cob2021", "generic_40t", "eu-40t-etrailer"}
+    assert ok.stderr == "atexit ran\n"
+    bad = subprocess.run([sys.executable, "-c", code, "vecto", str(tmp_path / "no.vecto"),
+                          "--cycle", str(tmp_path / "no.vdri")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.splitlines() == [f"hatsim: error: {tmp_path / 'no.vecto'}: job file "
+                                       "not found", "atexit ran"]
+    with pytest.raises(SystemExit) as ei:
+        main(["presets"])
+    assert ei.value.code == 0
+
+
 def test_presets_lists_every_preset_with_its_ratings(capsys):
     from hatsim.vehicle import PRESETS
 

@@ -489,11 +489,65 @@ def sweep(
         typer.echo(f"hatsim: note: point {int(row['point'])} failed: {row['error']}", err=True)
 
 
+def _exit_at_once(code) -> None:
+    """End the process now with status ``code``, as ``sys.exit(code)`` would, but without
+    the interpreter's teardown.
+
+    Tearing down the modules a simulation loads (numba's registries, llvmlite, scipy) costs
+    a noticeable share of a second after the command has finished, with nothing left to do
+    (mypy ends its runs the same way). Here the command is done: its files are written and
+    closed, its output is flushed below and the ``atexit`` functions run as usual. Returns
+    (and leaves the ending to Python) when anything could still need the teardown: another
+    thread, a child process, a tracer or profiler (coverage, cProfile, a debugger), an
+    exit status that is not a number, or output that cannot be flushed (a closed pipe,
+    which Python then reports as usual).
+    """
+    import atexit
+    import os
+    import threading
+
+    if code is None:
+        code = 0
+    if not isinstance(code, int) or isinstance(code, bool):
+        return
+    if threading.active_count() > 1 or sys.gettrace() is not None \
+            or sys.getprofile() is not None:
+        return
+    mp = sys.modules.get("multiprocessing")
+    if mp is not None and mp.active_children():
+        return
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+    os._exit(code & 0xFF)
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Console entry point. A usage error (an unknown option, a value of the wrong type)
     is one line on stderr and exit status 2, like every other bad input. SIGINT and SIGTERM
     end the command with one line on stderr and exit status 130 or 143, the outputs of
-    --out left as they were (:func:`hatsim.io.export.write_atomically`)."""
+    --out left as they were (:func:`hatsim.io.export.write_atomically`).
+
+    As the program (``argv`` None: the ``hatsim`` script, ``python -m hatsim.cli``) it
+    ends the process at once when the command is done (:func:`_exit_at_once`); called with
+    ``argv`` it raises ``SystemExit`` as ``sys.exit`` does."""
+    try:
+        _main(argv)
+    except SystemExit as exc:
+        if argv is None:
+            _exit_at_once(exc.code)
+        raise
+
+
+def _main(argv: Optional[list[str]]) -> None:
     from hatsim.signals import Interrupted, install, restore
 
     # click's UsageError (typer vendors click in recent versions; BadParameter derives from it)
