@@ -543,6 +543,19 @@ def test_csv_numbers_are_read_as_float_reads_them(tmp_path):
     assert m.input_torque_nm.tobytes() == np.array([float(t) for t in texts]).tobytes()
 
 
+def test_csv_numbers_in_decimal_notation_are_read_as_float_reads_them(tmp_path):
+    # the plain-number path (numpy.loadtxt), columns asked in another order than the file's
+    rng = np.random.default_rng(11)
+    xs = rng.uniform(-1, 1, 300) * 10.0 ** rng.integers(-12, 12, 300)
+    texts = [f"{x:.17g}" for x in xs] + [f"{x:.6E}" for x in xs] + ["+.5", "5.", "-0", "1e3"]
+    rows = [f"{t},{n},{3 * n}" for n, t in enumerate(texts)]
+    p = tmp_path / "plain.csv"
+    p.write_text("a,b,c\n" + "\n".join(rows) + "\n")
+    got = vecto.read_vecto_csv(p).floats([2, 0], ["c", "a"])
+    want = np.array([[float(3 * n), float(t)] for n, t in enumerate(texts)])
+    assert got.tobytes() == want.tobytes()
+
+
 def test_csv_rows_too_short(tmp_path):
     p, read = _write_csv(tmp_path, "cycle", [CYCLE_HEADER, "0,0,0,2", "10,50,0", "30,0,0,2"])
     with pytest.raises(HatsimInputError, match=r"line 3: 3 columns, expected at least 4 "

@@ -22,14 +22,16 @@ results) goes through :func:`read_vecto_csv`, which applies one set of rules
 - A file's shape (header, cells per row) is checked before its values, so a short row is
   reported before a bad cell on an earlier line.
 
-The rows are split on their commas and every cell asked for is converted by ``float`` itself
-(correctly rounded), with numpy holding the result: no data-frame library is imported, so
-that a command that only reads VECTO files and simulates (``hatsim vecto`` without
-``--out``) starts quickly.
+numpy reads the rows, no data-frame library, so that a command that only reads VECTO files
+and simulates (``hatsim vecto`` without ``--out``) starts quickly. Where the columns hold only
+numbers in decimal notation, ``numpy.loadtxt`` reads them, as ``float`` does (correctly
+rounded); any other text (a letter, a non-ASCII digit, an underscore) is converted by
+``float`` itself, cell by cell.
 """
 
 from __future__ import annotations
 
+import io
 import math
 import re
 from collections.abc import Sequence
@@ -43,6 +45,8 @@ from hatsim.errors import HatsimInputError
 __all__ = ["VectoCsv", "read_text", "read_vecto_csv"]
 
 _SPACE_AROUND_COMMA = re.compile(r"\s*,\s*")
+_OTHER_THAN_DIGITS = re.compile(r"[^0-9.eE+\-,\n]")
+"""A character that is not part of a number in decimal notation, a comma or a line break."""
 
 
 def read_text(path: str | Path, missing: str = "file not found") -> str:
@@ -125,12 +129,30 @@ class VectoCsv:
     def __len__(self) -> int:
         return len(self.rows)
 
-    def _split(self) -> list[list[str]]:
-        """The data rows' cells, stripped (the rows are; whitespace around commas goes)."""
+    def _block(self) -> str:
+        """The data rows as one text, without whitespace around the commas."""
         block = "\n".join(self.rows)
         if " " in block or "\t" in block:
             block = _SPACE_AROUND_COMMA.sub(",", block)
-        return [r.split(",") for r in block.split("\n")]
+        return block
+
+    def _split(self) -> list[list[str]]:
+        """The data rows' cells, stripped (the rows are; whitespace around commas goes)."""
+        return [r.split(",") for r in self._block().split("\n")]
+
+    def _decimal(self, columns: list[int]) -> np.ndarray | None:
+        """The columns read by ``numpy.loadtxt`` when the rows hold nothing but numbers in
+        decimal notation and commas (which it reads as ``float`` does); None otherwise, or
+        when a cell is no number (the caller then converts cell by cell)."""
+        block = self._block()
+        if _OTHER_THAN_DIGITS.search(block):
+            return None
+        try:
+            values = np.loadtxt(io.StringIO(block), dtype=np.float64, delimiter=",",
+                                comments=None, usecols=columns, ndmin=2)
+        except ValueError:
+            return None
+        return values if values.shape == (len(self.rows), len(columns)) else None
 
     def _columns(self, columns: list[int]) -> list[list[str]]:
         """The text of each of ``columns`` (a list of cells per column, ``""`` where a row is
@@ -218,12 +240,14 @@ class VectoCsv:
         self.require_cells(max(cols) + 1 if cols else 0, [names[k] for k in order])
         if not self.rows or not cols:
             return np.empty((len(self.rows), len(cols)))
-        values = np.empty((len(self.rows), len(cols)))
-        for j, col in enumerate(self._columns(cols)):
-            try:
-                values[:, j] = np.fromiter(map(float, col), np.float64, len(col))
-            except ValueError:               # a cell that is no number: NaN, reported below
-                values[:, j] = np.fromiter(map(_to_float, col), np.float64, len(col))
+        values = self._decimal(cols)
+        if values is None:
+            values = np.empty((len(self.rows), len(cols)))
+            for j, col in enumerate(self._columns(cols)):
+                try:
+                    values[:, j] = np.fromiter(map(float, col), np.float64, len(col))
+                except ValueError:           # a cell that is no number: NaN, reported below
+                    values[:, j] = np.fromiter(map(_to_float, col), np.float64, len(col))
         bad = ~np.isfinite(values)
         if bad.any():
             raw = self.cells(cols)
