@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -33,6 +32,8 @@ def user_cache_dir() -> Path:
 
 
 def fallback_cache_dir() -> Path:
+    import tempfile      # here: `import hatsim` (every command) seldom needs it
+
     uid = os.getuid() if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
     return Path(tempfile.gettempdir()) / f"hatsim-numba-cache-{uid}"
 

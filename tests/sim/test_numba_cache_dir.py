@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 from hatsim import _numba_cache as nc
@@ -14,7 +15,7 @@ def test_fallback_only_when_numba_could_not_cache(monkeypatch, tmp_path):
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setattr(nc, "_writable", lambda p: False)
     got = nc.ensure_cache_dir(tmp_path / "pkg")
-    assert got == nc.fallback_cache_dir() and got.parent == Path(nc.tempfile.gettempdir())
+    assert got == nc.fallback_cache_dir() and got.parent == Path(tempfile.gettempdir())
     import os
 
     assert os.environ["NUMBA_CACHE_DIR"] == str(got) == cfg.CACHE_DIR
