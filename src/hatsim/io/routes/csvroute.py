@@ -3,7 +3,7 @@ limit and stops, each column's unit in its header or in the scenario.
 
 The file follows the CSV rules of :mod:`hatsim.io.vecto.csvfile` (UTF-8, comma-separated, dot
 decimal, ``#`` comments, blank lines skipped, one header line, a row with more values than
-the header refused, every message naming the line), read with pandas. Columns:
+the header refused, every message naming the line), read with numpy. Columns:
 
 =============== ===================================== ====================================
 quantity        header names (case-insensitive)        units
