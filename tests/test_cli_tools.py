@@ -55,6 +55,23 @@ def test_vecto_without_out_imports_no_data_frame_or_plotting_library(vecto_dir):
         assert not mods & {"pandas", "matplotlib", "pyarrow"}, mods
 
 
+def test_vecto_refuses_a_bad_cycle_before_loading_the_simulator(vecto_dir, tmp_path):
+    cycle = tmp_path / "Regional_Delivery.vdri"
+    cycle.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,5x0,0,0\n20,0,0,2\n")
+    code = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\n"
+            "except SystemExit as e:\n    print(e.code)\n"
+            "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))"
+            % (["vecto", str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"),
+                "--cycle", str(cycle)],))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, check=True)
+    status, mods = p.stdout.splitlines()[-2:]
+    assert status == "2"
+    assert p.stderr == (f"hatsim: error: {cycle}: line 3, column <v>: '5x0' is not a finite "
+                        "number\n")
+    assert not set(mods.split()) & {"numba", "llvmlite", "scipy", "pandas"}
+
+
 def test_reading_vecto_files_imports_no_data_frame_library(vecto_dir):
     code = ("import sys\nfrom hatsim.io.vecto import read_cycle, read_vmap\n"
             f"read_cycle({str(vecto_dir / 'cycles' / 'Regional_Delivery.vdri')!r})\n"

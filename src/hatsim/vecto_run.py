@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,9 +30,10 @@ from hatsim.errors import HatsimInputError, from_validation_error
 from hatsim.kpis import VECTO_DIESEL, FuelSpec, vecto_summary
 from hatsim.params import Driver, SimOptions
 from hatsim.road import Route
-from hatsim.sim import Result, simulate
-from hatsim.sim.run import simulate_kpis
 from hatsim.vehicle import Truck
+
+if TYPE_CHECKING:      # the simulator (and numba) loads when a job is simulated, so that a
+    from hatsim.sim import Result    # job or cycle with an error is refused without it
 
 
 def vecto_driver(job) -> Driver:
@@ -117,6 +119,8 @@ def simulate_vecto(job, options: SimOptions | None = None, *, series: bool = Tru
     ``result`` is a :class:`hatsim.sim.Result` (the time series and the KPIs), or with
     ``series=False`` a :class:`TripKpis`: the same run and the same KPIs, without building
     the time series (:func:`hatsim.sim.run.simulate_kpis`, which needs no pandas)."""
+    from hatsim.sim.run import simulate, simulate_kpis
+
     options = vecto_options() if options is None else options
     fuel = FuelSpec(VECTO_DIESEL.name, job.fuel_density_kg_per_l, job.co2_per_kg_fuel)
     if series:
