@@ -15,14 +15,14 @@ from hatsim.cli import main
 HEAVY = ("pandas", "matplotlib", "numba", "llvmlite", "scipy", "pyarrow")
 
 
-def _imported_by(args: list[str], full: bool = False) -> set[str]:
+def _imported_by(args: list[str], full: bool = False, timeout: float = 300) -> set[str]:
     """The top-level packages (``full``: all modules) a fresh interpreter has loaded after
     `hatsim ARGS`."""
     name = "m" if full else "m.split('.')[0]"
     code = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n"
             "    pass\nprint(' '.join(sorted({%s for m in sys.modules})))" % (args, name))
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       timeout=300, check=True)
+                       timeout=timeout, check=True)
     return set(p.stdout.splitlines()[-1].split())
 
 
@@ -40,6 +40,70 @@ def test_presets_imports_no_data_frame_plotting_or_compiler():
     unneeded = {"hatsim.physics.driveline", "hatsim.physics.fuel_lookup", "hatsim.sim",
                 "hatsim.strategies", "hatsim.io.export"}
     assert not full & unneeded, full & unneeded
+
+
+def test_vecto_without_out_imports_no_data_frame_or_plotting_library(vecto_dir):
+    """`hatsim vecto` without --out prints KPIs only: it reads the VECTO files with numpy
+    and runs the KPI-only simulation, so pandas (and pyarrow behind it) and matplotlib stay
+    unloaded; numba (the compiled loop) is expected."""
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
+    for extra in ([], ["--json"]):
+        mods = _imported_by(["vecto", str(job), "--cycle", str(cycle), "--loading",
+                             "reference", *extra], timeout=900)
+        assert "numba" in mods                   # it did simulate
+        assert not mods & {"pandas", "matplotlib", "pyarrow"}, mods
+
+
+def test_vecto_refuses_a_bad_cycle_before_loading_the_simulator(vecto_dir, tmp_path):
+    cycle = tmp_path / "Regional_Delivery.vdri"
+    cycle.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,5x0,0,0\n20,0,0,2\n")
+    code = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\n"
+            "except SystemExit as e:\n    print(e.code)\n"
+            "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))"
+            % (["vecto", str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"),
+                "--cycle", str(cycle)],))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, check=True)
+    status, mods = p.stdout.splitlines()[-2:]
+    assert status == "2"
+    assert p.stderr == (f"hatsim: error: {cycle}: line 3, column <v>: '5x0' is not a finite "
+                        "number\n")
+    assert not set(mods.split()) & {"numba", "llvmlite", "scipy", "pandas"}
+
+
+def test_reading_vecto_files_imports_no_data_frame_library(vecto_dir):
+    code = ("import sys\nfrom hatsim.io.vecto import read_cycle, read_vmap\n"
+            f"read_cycle({str(vecto_dir / 'cycles' / 'Regional_Delivery.vdri')!r})\n"
+            f"read_vmap({str(vecto_dir / '40t_truck' / '40t_Long_Haul_Truck.vmap')!r})\n"
+            "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, check=True)
+    mods = set(p.stdout.split())
+    assert not mods & {"pandas", "pyarrow", "matplotlib", "numba", "scipy"}, mods
+
+
+def test_the_program_ends_at_once_with_its_output_status_and_atexit_functions(tmp_path):
+    """As the program, main() ends the process without the interpreter's teardown
+    (cli._exit_at_once), with the output flushed, the exit status kept and the atexit
+    functions run; called with argv it raises SystemExit as before."""
+    code = ("import atexit, sys\nfrom hatsim.cli import main\n"
+            "atexit.register(lambda: print('atexit ran', file=sys.stderr))\n"
+            "sys.argv = ['hatsim'] + sys.argv[1:]\nmain()\nprint('not reached')")
+    ok = subprocess.run([sys.executable, "-c", code, "presets", "--json"],
+                        capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0 and "not reached" not in ok.stdout
+    assert set(json.loads(ok.stdout)) == {"cob2021", "generic_40t", "eu-40t-etrailer"}
+    assert ok.stderr == "atexit ran\n"
+    bad = subprocess.run([sys.executable, "-c", code, "vecto", str(tmp_path / "no.vecto"),
+                          "--cycle", str(tmp_path / "no.vdri")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.splitlines() == [f"hatsim: error: {tmp_path / 'no.vecto'}: job file "
+                                       "not found", "atexit ran"]
+    with pytest.raises(SystemExit) as ei:
+        main(["presets"])
+    assert ei.value.code == 0
 
 
 def test_presets_lists_every_preset_with_its_ratings(capsys):
@@ -108,6 +172,38 @@ def test_template_defaults_are_the_models(capsys, tmp_path):
     assert set(data["options"]) == set(SimOptions.model_fields)
     sc = hatsim.load_scenario(path)
     assert (sc.driver, sc.options, sc.energy) == (Driver(), SimOptions(), EnergyOptions())
+
+
+def test_template_reads_the_field_docstrings_itself():
+    """The models leave their field docstrings to the template (pydantic's
+    use_attribute_docstrings would parse every class's source on import): it finds them,
+    a class's own over its bases', and an explicit description first."""
+    from pydantic import Field
+
+    from hatsim.io.template import attribute_docs, model_lines
+    from hatsim.vehicle import Model, Tyres
+
+    assert Tyres.model_fields["slip"].description is None
+    assert attribute_docs(Tyres)["slip"].startswith("Constant longitudinal slip e of Eq. 12")
+    assert "rr_a" not in attribute_docs(Tyres)         # no docstring below it
+
+    class Base(Model):
+        a: float = 1.0
+        """base a"""
+        b: float = 2.0
+        """base b"""
+
+    class Child(Base):
+        b: float = 3.0
+        """child b"""
+        c: float = Field(4.0, description="explicit c")
+        """docstring c"""
+
+    assert attribute_docs(Child) == {"a": "base a", "b": "child b", "c": "docstring c"}
+    text = "\n".join(model_lines(Child, "child"))
+    for doc in ("base a", "child b", "explicit c"):
+        assert doc in text
+    assert "docstring c" not in text
 
 
 def test_scenario_without_template_is_one_line_exit_2(capsys):

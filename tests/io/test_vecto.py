@@ -543,11 +543,37 @@ def test_csv_numbers_are_read_as_float_reads_them(tmp_path):
     assert m.input_torque_nm.tobytes() == np.array([float(t) for t in texts]).tobytes()
 
 
+def test_csv_numbers_in_decimal_notation_are_read_as_float_reads_them(tmp_path):
+    # the plain-number path (numpy.loadtxt), columns asked in another order than the file's
+    rng = np.random.default_rng(11)
+    xs = rng.uniform(-1, 1, 300) * 10.0 ** rng.integers(-12, 12, 300)
+    texts = [f"{x:.17g}" for x in xs] + [f"{x:.6E}" for x in xs] + ["+.5", "5.", "-0", "1e3"]
+    rows = [f"{t},{n},{3 * n}" for n, t in enumerate(texts)]
+    p = tmp_path / "plain.csv"
+    p.write_text("a,b,c\n" + "\n".join(rows) + "\n")
+    got = vecto.read_vecto_csv(p).floats([2, 0], ["c", "a"])
+    want = np.array([[float(3 * n), float(t)] for n, t in enumerate(texts)])
+    assert got.tobytes() == want.tobytes()
+
+
 def test_csv_rows_too_short(tmp_path):
     p, read = _write_csv(tmp_path, "cycle", [CYCLE_HEADER, "0,0,0,2", "10,50,0", "30,0,0,2"])
     with pytest.raises(HatsimInputError, match=r"line 3: 3 columns, expected at least 4 "
                                                r"\(<s>, <v>, <grad>, <stop>\)"):
         read(p)
+
+
+def test_csv_cells_are_the_stripped_text_and_empty_past_a_short_row(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("a , b,c\n 1 ,x y,\t3\n4,5\n\n6 ,7, 8 \n")
+    t = vecto.read_vecto_csv(p)
+    assert t.header == ("a", "b", "c") and t.line_numbers.tolist() == [2, 3, 5]
+    assert t.cells().tolist() == [["1", "x y", "3"], ["4", "5", ""], ["6", "7", "8"]]
+    assert t.cells([2, 0]).tolist() == [["3", "1"], ["", "4"], ["8", "6"]]
+    assert t.row_cells() == [["1", "x y", "3"], ["4", "5"], ["6", "7", "8"]]
+    np.testing.assert_array_equal(t.floats([0], ["a"])[:, 0], [1, 4, 6])
+    with pytest.raises(HatsimInputError, match=r"line 3: 2 columns, expected at least 3"):
+        t.floats([2, 0], ["c", "a"])
 
 
 def test_header_of_numbers_in_a_job_file(paths, truck_copy):
