@@ -7,9 +7,16 @@ numba's cache and the loss tables warm, best of 9 [ms]; ``full_timeseries_ms`` b
 the steps that run takes.
 
 ``long_route_peak_rss_mb``: the peak resident memory of a fresh process that simulates the
-same truck over Regional Delivery repeated 80 times end to end (about 2 070 km, built here)
-with :func:`hatsim.simulate`, the time series kept in memory as a Result holds it [MB];
-``seconds`` is that process's wall time.
+same truck over Regional Delivery repeated 80 times end to end (about 2 070 km, built here
+from the cycle as ``load_vecto_job`` reads it: VECTO's rows that repeat target and grade
+dropped) with :func:`hatsim.io.export.simulate_to_files`, as ``hatsim run`` does: every
+step's row streamed to ``timeseries.parquet`` and ``timeseries.csv`` in a temporary folder
+[MB]; ``seconds`` is that process's wall time, ``before_trip_mb`` what it held before the
+trip (the libraries, the loaded code, the route), ``csv_mb`` the CSV's size. ``rows_*``: the
+same from every 1 m row of the cycle (``compress_cycle=False``, 2 million samples): streamed,
+streamed at ``output_interval='1s'``, and through :func:`hatsim.simulate` with the whole time
+series in memory as a Result holds it (not bounded: for comparison); ``rows_fuel_rel`` its
+fuel against the compressed route's.
 
 Skipped with a message where ``../shared/data/vecto`` (or ``$HATSIM_SHARED/data/vecto``) is
 absent.
@@ -33,11 +40,12 @@ REPEATS = 9
 LAPS = 80
 
 
-def load():
+def load(compress: bool = True):
     from hatsim.io.vecto import load_vecto_job
     from hatsim.vecto_run import vecto_driver
 
-    vj = load_vecto_job(JOB, SHARED / "declaration", loading="reference", cycle_path=CYCLE)
+    vj = load_vecto_job(JOB, SHARED / "declaration", loading="reference", cycle_path=CYCLE,
+                        compress_cycle=compress)
     return vj.truck, vj.route, vecto_driver(vj)
 
 
@@ -69,13 +77,48 @@ def best_ms(f):
     return best * 1e3, out
 
 
-def long_route_child() -> None:
-    """In the child process: simulate the long route, print nothing."""
-    from hatsim import simulate
+def long_route_child(how: str) -> None:
+    """In the child process: simulate the long route ``how`` ('stream', 'stream-rows',
+    'stream-1s-rows', 'memory-rows'; '-rows': the cycle's every row); print what it held
+    before the trip and, streamed, the route's samples, the fuel and the CSV's size
+    (JSON)."""
+    import resource
+    import tempfile
 
-    truck, route, driver = load()
-    res = simulate(truck, laps(route, LAPS), "none", driver)
-    assert res.kpis["completed"]
+    truck, route, driver = load(compress=not how.endswith("-rows"))
+    route = laps(route, LAPS)
+    # what the process holds before the trip: the libraries and the route's own samples
+    before_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if how.startswith("memory"):
+        from hatsim import simulate
+
+        assert simulate(truck, route, "none", driver).kpis["completed"]
+        print(json.dumps({"before_mb": before_mb}))
+        return
+    from hatsim.io.export import simulate_to_files
+
+    with tempfile.TemporaryDirectory() as tmp:
+        res = simulate_to_files(Path(tmp), truck, route, "none", driver,
+                                output_interval="1s" if how.startswith("stream-1s") else None)
+        assert res.kpis["completed"]
+        print(json.dumps({"before_mb": before_mb, "samples": int(route.distance_m.size),
+                          "fuel_g": res.kpis["fuel_g"],
+                          "csv_mb": (Path(tmp) / "timeseries.csv").stat().st_size / 2**20}))
+
+
+def child_run(how: str) -> tuple[float, float, dict]:
+    """Peak RSS [MB], wall time [s] and what one child process printed."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, __file__, "--long-route-child", how],
+                            stdout=subprocess.PIPE, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = status
+    proc.stdout.close()
+    sec = time.perf_counter() - t0
+    if status != 0:
+        raise RuntimeError(f"long-route child {how!r} failed ({status})")
+    return usage.ru_maxrss / 1024, sec, json.loads(out)   # ru_maxrss: kB on Linux
 
 
 def main() -> None:
@@ -96,20 +139,30 @@ def main() -> None:
                       "distance_km": round(kpis["distance_km"], 2)}))
     print(json.dumps({"name": "trip_steps_regional_delivery", "value": kpis["steps"],
                       "unit": "steps"}))
-    import resource
-
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, __file__, "--long-route-child"], check=True)
-    sec = time.perf_counter() - t0
-    rss_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss    # Linux: kB
-    print(json.dumps({"name": "long_route_peak_rss_mb", "value": round(rss_kb / 1024, 1),
+    rss, sec, info = child_run("stream")
+    rss_r, sec_r, info_r = child_run("stream-rows")
+    rss_1s, sec_1s, info_1s = child_run("stream-1s-rows")
+    rss_mem, sec_mem, info_mem = child_run("memory-rows")
+    print(json.dumps({"name": "long_route_peak_rss_mb", "value": round(rss, 1),
                       "unit": "MB", "laps": LAPS,
                       "distance_km": round(LAPS * route.length_m / 1e3, 1),
-                      "seconds": round(sec, 1), "path": "simulate (time series in memory)"}))
+                      "route_samples": info["samples"], "seconds": round(sec, 1),
+                      "before_trip_mb": round(info["before_mb"], 1),
+                      "csv_mb": round(info["csv_mb"], 1),
+                      "path": "simulate_to_files, every step",
+                      "rows_samples": info_r["samples"],
+                      "rows_peak_rss_mb": round(rss_r, 1), "rows_seconds": round(sec_r, 1),
+                      "rows_before_trip_mb": round(info_r["before_mb"], 1),
+                      "rows_fuel_rel": info_r["fuel_g"] / info["fuel_g"] - 1.0,
+                      "rows_interval_1s_peak_rss_mb": round(rss_1s, 1),
+                      "rows_interval_1s_seconds": round(sec_1s, 1),
+                      "rows_interval_1s_csv_mb": round(info_1s["csv_mb"], 1),
+                      "rows_in_memory_peak_rss_mb": round(rss_mem, 1),
+                      "rows_in_memory_seconds": round(sec_mem, 1)}))
 
 
 if __name__ == "__main__":
     if "--long-route-child" in sys.argv:
-        long_route_child()
+        long_route_child(sys.argv[-1])
     else:
         main()

@@ -138,7 +138,7 @@ class VectoJob:
 def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: str | None = None,
                    loading: str | None = None, loading_kg: float | None = None,
                    cycle_path: str | Path | None = None, *,
-                   rrc_per_axle: bool = True, compress_cycle: bool = False) -> VectoJob:
+                   rrc_per_axle: bool = True, compress_cycle: bool = True) -> VectoJob:
     """Build a VECTO declaration-mode run of a tractor-semitrailer as hatsim data.
 
     Parameters
@@ -157,7 +157,12 @@ def load_vecto_job(job_path: str | Path, declaration_dir: str | Path, mission: s
         True (default): each hatsim tyre group gets its own load-corrected RRC, so that
         sum(segment share x rr_a) equals VECTO's total RRC. False: every group gets the total
         RRC, which gives VECTO's rolling force whatever axle-load split the simulator uses.
-    compress_cycle : drop redundant cycle rows (see :func:`read_cycle`)
+    compress_cycle : bool
+        True (default): drop the cycle's rows that repeat the previous row's target and grade
+        with no stop, as VECTO does (:func:`read_cycle`): the same road in fewer samples
+        (Regional Delivery: 1,788 of 25,837), the same trip to rounding (KPIs within 1e-14
+        on Regional Delivery and Construction at every loading), so a long cycle's road
+        takes a fourteenth of the memory. False keeps every row.
 
     Returns
     -------
