@@ -31,7 +31,11 @@ demo: $(STAMP_RUN)
 test: $(STAMP_TEST)
 	$(BIN)/python -m pytest -q -n 2
 
+# the bytecode written first, as a pip-installed package has it (an editable install writes
+# it on first import, unless PYTHONDONTWRITEBYTECODE is set): the start-up benchmarks time
+# what a user's command costs, not the compilation of hatsim's sources
 bench: $(STAMP_RUN)
+	@$(BIN)/python -m compileall -q src/hatsim >/dev/null
 	@for f in benchmarks/bench_*.py; do $(BIN)/python $$f || exit 1; done
 
 clean:

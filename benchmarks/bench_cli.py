@@ -5,7 +5,9 @@
 Regional Delivery cycle (reference load), where ``../shared/data/vecto`` (or
 ``$HATSIM_SHARED/data/vecto``) holds them, after one warm-up run so that numba's cache and
 hatsim's table cache (:mod:`hatsim._table_cache`: the fuel and loss tables) are warm, as
-they are for a user's second run. Each is timed with ``time.perf_counter`` around ``subprocess.run`` of the installed
+they are for a user's second run; ``make bench`` writes hatsim's bytecode first, as a
+pip-installed package has it (without it each start-up also compiles the sources, about
+0.1 s of ``hatsim vecto``, where ``PYTHONDONTWRITEBYTECODE`` is set). Each is timed with ``time.perf_counter`` around ``subprocess.run`` of the installed
 console script: start-up, imports, work and exit, as a user waits for them.
 """
 
