@@ -11,6 +11,15 @@ equivalence factor s [g/J] starts from the engine's marginal consumption and fol
 (adaptive ECMS: s = s0 (1 + k (SOC_target - SOC) / half window)), so that a trip ends near its
 target SOC; :func:`calibrate` finds s0 by bisection over whole runs instead.
 
+The search: the engine's torque falls as F3 grows, so the forces it can follow are those from
+some F3* up to the e-axle's largest; below F3* J is a penalty (see :func:`equivalent_rate`).
+F3* is found once a step, by inverting the tractor's chain at the engine's full load (only
+where the engine cannot follow the e-axle's least force), and a golden-section search runs
+over [max(F3_min, F3*), F3_max], against F3 = 0 (the tractor alone). Where the engine cannot
+follow even F3_max, that is the force of least J. Everything that does not vary with F3 --
+the loss tables' speed cells, the engine's curves at its speed, the motor's loss model at its
+speed, the battery's OCV and resistances -- is found once a step (:func:`step_constants`).
+
 References
 ----------
 .. [1] G. Paganelli, S. Delprat, T.-M. Guerra, J. Rimaux, J.-J. Santin, "Equivalent
@@ -25,11 +34,12 @@ import numpy as np
 
 from hatsim.errors import HatsimInputError, is_number
 from hatsim.physics import battery as bp
+from hatsim.physics import emotor
 from hatsim.physics.fuel_lookup import fuel_rate_array, fuel_rate_near
-from hatsim.sim.components import eaxle
 from hatsim.sim.components.brakes import RET_NONE, retarder_step
 from hatsim.sim.components.driver import MODE_DRIVE
-from hatsim.sim.compiled import bilinear_in_row, curve_torque, grid_cell_clamped, inline
+from hatsim.sim.compiled import (bilinear_in_row, curve_torque, grid_cell_clamped, inline,
+                                 inverse_torque)
 from hatsim.sim.components.gearbox import gearbox_input_speed
 from hatsim.sim.tables import scratch_row, unpack
 from hatsim.strategies.base import Strategy, StrategyData, decision, register
@@ -38,70 +48,27 @@ from hatsim.strategies.base import Strategy, StrategyData, decision, register
 
 
 @inline
-def equivalent_rate(p, tb, t_ret, step, state, s, penalty, f3, w, t_full, t_drag, t_extra, v_oc,
-                    r_dis, r_chg, cells, hint):
-    """(J(F3), triangle): J = fuel rate + s x store power [g/s] at the e-axle force f3 [N]
-    (see the module docstring), in the present gear at the engine speed ``w`` whose
-    full-load and drag torques are ``t_full`` and ``t_drag`` and whose auxiliaries and
-    flywheel take ``t_extra`` [N m]; ``v_oc`` the battery's OCV and ``r_dis``, ``r_chg`` its
-    resistances at its SOC [V, ohm]; the fuel map's triangle of the last point tried
-    ``hint`` and that of this one (:func:`hatsim.physics.fuel_lookup.fuel_rate_near`: the
-    candidates of a step lie close together). Where the engine cannot
-    give the rest (beyond its full load) J is ``penalty`` [g/s per N m] times one plus the
-    torque it lacks, so that of two forces the engine cannot follow the one it is nearer to
-    following wins. Below its drag the engine sits on it (the brakes take the rest)."""
-    v = step.speed_mid_mps
-    f2 = step.demand_force_n - f3
-    gb = tb.gearbox
-    gear = state.gearbox.gear
-    # the tractor's chain (gearbox.tractor_engine_side) with the speed cells of the axle and
-    # gear loss tables found once per step (``cells``)
-    ia, ua, ig, ug = cells
-    t_ax_in = bilinear_in_row(gb.axle_torque_nm, gb.axle_table_nm, ia, ua,
-                              f2 * p.axles.radius2_m)
-    t_in = bilinear_in_row(gb.gear_torque_nm[gear], gb.gear_table_nm[gear], ig, ug,
-                           t_ax_in + t_ret[gb.ratios.size]) + t_ret[gear]
-    t_e = max(t_in + t_extra, t_drag)
-    if t_e > t_full:
-        return penalty * (1.0 + t_e - t_full), hint
-    fuel, hint = fuel_rate_near(tb.fuel, w, t_e, t_drag, t_full, hint)
-    p_shaft, p_lem, p_el, t_m, w_m = eaxle.powers(p, tb, f3, v)
-    p_term = p_el + p.battery.aux_power_w
-    chem = p_term
-    if p.battery.on > 0:
-        chem = v_oc * bp.current_at(v_oc, r_dis if p_term > 0.0 else r_chg, p_term)
-    return fuel + s * chem, hint
-
-
-GOLDEN = 0.6180339887498949
-"""(sqrt(5) - 1) / 2: the golden section's ratio."""
-
-
-@decision
-def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
-    """The e-axle force of least equivalent consumption (see the module docstring) [N]:
-    a golden-section search over the e-axle's range, against F3 = 0 (the tractor alone)."""
-    if step.mode != MODE_DRIVE or step.speed_mid_mps < sdata[E_V_MIN]:
-        return 0.0
-    tb = unpack(fbuf, ibuf, index)
-    p = params
-    gb = tb.gearbox
-    v = step.speed_mid_mps
-    t_ret = scratch_row(plan, gb.ratios.size + 1)
-    t_ret[:] = 0.0
-    if p.brakes.retarder != RET_NONE:
-        retarder_step(p, v / p.axles.radius2_m * p.gearbox.axle_ratio, gb.ratios,
-                      tb.brakes.retarder_speed_radps, tb.brakes.retarder_torque_nm, t_ret)
+def step_constants(p, tb, step, state, sdata, t_ret):
+    """What J does not vary in over one step's forces: (force demand [N], drive radius [m],
+    the axle's and the gear's loss-table speed cells (index, fraction), the retarders'
+    torques on the gearbox output and input [N m], the engine's speed [rad/s], its
+    full-load and drag torques and the auxiliaries' and flywheel's torque [N m], the
+    penalty [g/s per N m], the equivalence factor s [g/J], the e-axle's shaft power per
+    newton driving and braking [W/N], the motor's speed and its inverse [rad/s, s/rad],
+    its loss model at that speed as a quadratic in |T| (a, b, c of
+    :func:`hatsim.physics.emotor._torque_quadratic`), the constant model's electric
+    factors motoring and generating [-], the loss model's, motor's and disconnect's flags,
+    the DC auxiliaries [W], the battery's flag, its OCV and resistances at its SOC
+    [V, ohm], the gear), in the order :func:`equivalent_rate` reads them."""
     soc = state.battery.soc
     s = sdata[E_S0] * (1.0 + sdata[E_K_SOC] * (sdata[E_SOC_TARGET] - soc)
                        / sdata[E_HALF_WINDOW])
     if s < 0.0:
         s = 0.0
-    pen = sdata[E_PENALTY]
-    # what does not depend on the force: the engine's speed in its gear, its curves there,
-    # the auxiliaries' and the flywheel's torque, the battery's OCV and resistances
-    gear = state.gearbox.gear
+    gb = tb.gearbox
     en = tb.engine
+    v = step.speed_mid_mps
+    gear = state.gearbox.gear
     ratio = gb.ratios[gear]
     w = max(gearbox_input_speed(p, v, ratio), p.gearbox.clutch_slip_speed_radps)
     t_full = curve_torque(w, en.full_load_speed_radps, en.full_load_torque_nm)
@@ -116,37 +83,139 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
     w_ax = v / p.axles.radius2_m * p.gearbox.axle_ratio
     ia, ua = grid_cell_clamped(gb.axle_speed_radps, w_ax)
     ig, ug = grid_cell_clamped(gb.gear_speed_radps, w_ax * ratio)
-    cells = (ia, ua, ig, ug)
-    k = -1
+    # the e-axle as eaxle.powers has it, at this speed: the shaft power of the reduction's
+    # lossy transfer, the motor's torque, its losses as a quadratic in |T| at its speed
+    ea = p.eaxle
+    w_m = v / p.axles.radius3_m * ea.ratio
+    inv_wm = 1.0 / w_m if w_m > 1e-6 else 0.0
+    qa = qb = qc = 0.0
+    if ea.loss_model > 0:
+        _, _, qa, qb, qc = emotor._torque_quadratic(tb.motor.loss, w_m)
+    return (step.demand_force_n, p.axles.radius2_m, ia, ua, ig, ug, t_ret[gb.ratios.size],
+            t_ret[gear], w, t_full, t_drag, t_extra, sdata[E_PENALTY], s,
+            v / ea.drive_efficiency, v * ea.drive_efficiency, w_m, inv_wm, qa, qb, qc,
+            1.0 / ea.electric_efficiency, ea.electric_efficiency, ea.loss_model > 0,
+            ea.on > 0, ea.disconnect > 0, p.battery.aux_power_w, p.battery.on > 0, v_oc,
+            r_dis, r_chg, gear)
+
+
+@inline
+def engine_torque_wanted(tb, c, f3):
+    """The torque the engine would give at the e-axle force f3 [N], before its drag
+    clamp [N m]: the tractor's chain (gearbox.tractor_engine_side) through the loss
+    tables' rows at the step's speeds (``c``: :func:`step_constants`), plus the
+    auxiliaries' and the flywheel's torque. It falls as f3 grows (every loss table's
+    input torque grows with its output torque)."""
+    f_dem, r2, ia, ua, ig, ug, ret_out, ret_in, _, _, _, t_extra = c[:12]
+    gear = c[-1]
+    gb = tb.gearbox
+    t_ax_in = bilinear_in_row(gb.axle_torque_nm, gb.axle_table_nm, ia, ua, (f_dem - f3) * r2)
+    return bilinear_in_row(gb.gear_torque_nm[gear], gb.gear_table_nm[gear], ig, ug,
+                           t_ax_in + ret_out) + ret_in + t_extra
+
+
+@inline
+def equivalent_rate(tb, c, f3, hint):
+    """(J(F3), triangle): J = fuel rate + s x store power [g/s] at the e-axle force f3 [N]
+    (see the module docstring), with the step's constants ``c`` (:func:`step_constants`);
+    the fuel map's triangle of the last point tried ``hint`` and that of this one
+    (:func:`hatsim.physics.fuel_lookup.fuel_rate_near`: the candidates of a step lie close
+    together). Where the engine cannot give the rest (beyond its full load) J is the
+    penalty [g/s per N m] times one plus the torque it lacks, so that of two forces the
+    engine cannot follow the one it is nearer to following wins. Below its drag the engine
+    sits on it (the brakes take the rest). The e-axle's DC power is that of
+    :func:`hatsim.sim.components.eaxle.powers`, the store's that of the battery's
+    equivalent circuit (:func:`hatsim.physics.battery.current_at`)."""
+    (_, _, _, _, _, _, _, _, w, t_full, t_drag, _, pen, s, k_drive, k_brake, w_m, inv_wm,
+     qa, qb, qc, el_motoring, el_generating, loss_model, motor_on, disconnect, p_aux,
+     battery_on, v_oc, r_dis, r_chg, _) = c
+    t_e = max(engine_torque_wanted(tb, c, f3), t_drag)
+    if t_e > t_full:
+        return pen * (1.0 + t_e - t_full), hint
+    fuel, hint = fuel_rate_near(tb.fuel, w, t_e, t_drag, t_full, hint)
+    p_shaft = f3 * (k_drive if f3 > 0.0 else k_brake)      # lossy_transfer(f3 v, eta)
+    if loss_model:
+        p_el = 0.0
+        if motor_on and not (f3 == 0.0 and disconnect):
+            t_m = p_shaft * inv_wm
+            t_abs = abs(t_m)
+            p_el = t_m * w_m + (qa * t_abs + qb) * t_abs + qc     # emotor.electric_power
+    else:
+        p_el = p_shaft * (el_motoring if p_shaft > 0.0 else el_generating)
+    p_term = p_el + p_aux
+    chem = p_term
+    if battery_on:
+        chem = v_oc * bp.current_at(v_oc, r_dis if p_term > 0.0 else r_chg, p_term)
+    return fuel + s * chem, hint
+
+
+GOLDEN = 0.6180339887498949
+"""(sqrt(5) - 1) / 2: the golden section's ratio."""
+
+
+@decision
+def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
+    """The e-axle force of least equivalent consumption (see the module docstring) [N]:
+    a golden-section search over the forces the engine can follow, against F3 = 0 (the
+    tractor alone)."""
+    if step.mode != MODE_DRIVE or step.speed_mid_mps < sdata[E_V_MIN]:
+        return 0.0
+    tb = unpack(fbuf, ibuf, index)
+    p = params
+    gb = tb.gearbox
+    v = step.speed_mid_mps
+    t_ret = scratch_row(plan, gb.ratios.size + 1)
+    t_ret[:] = 0.0
+    if p.brakes.retarder != RET_NONE:
+        retarder_step(p, v / p.axles.radius2_m * p.gearbox.axle_ratio, gb.ratios,
+                      tb.brakes.retarder_speed_radps, tb.brakes.retarder_torque_nm, t_ret)
+    c = step_constants(p, tb, step, state, sdata, t_ret)
+    t_full = c[9]
     a = step.f3_min_n
     b = step.f3_max_n
-    x1 = b - GOLDEN * (b - a)
-    x2 = a + GOLDEN * (b - a)
-    j1, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full,
-                            t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
-    j2, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full,
-                            t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
+    # The engine follows the forces from some F3* up (its torque falls as F3 grows); below
+    # F3* every J is the penalty, above any J the engine can follow. Where it cannot follow
+    # the least force, F3* is the chain inverted at the full load (inverse_torque: the
+    # same tables' rows); where it cannot follow even the largest, that one is J's least.
+    lo = a
+    if engine_torque_wanted(tb, c, a) > t_full:
+        lo = b
+        if engine_torque_wanted(tb, c, b) <= t_full:
+            gear = state.gearbox.gear
+            w_ax = v / p.axles.radius2_m * p.gearbox.axle_ratio
+            t_gear_out = inverse_torque(gb.gear_speed_radps, gb.gear_torque_nm[gear],
+                                        gb.gear_table_nm[gear], w_ax * gb.ratios[gear],
+                                        t_full - c[11] - c[7])
+            t_axle_out = inverse_torque(gb.axle_speed_radps, gb.axle_torque_nm,
+                                        gb.axle_table_nm, w_ax, t_gear_out - c[6])
+            lo = min(max(a, step.demand_force_n - t_axle_out / p.axles.radius2_m), b)
+    if lo >= b:
+        return b
+    f3_least = lo
+    k = -1
+    x1 = b - GOLDEN * (b - lo)
+    x2 = lo + GOLDEN * (b - lo)
+    j1, k = equivalent_rate(tb, c, x1, k)
+    j2, k = equivalent_rate(tb, c, x2, k)
     for _ in range(int(sdata[E_N_CAND]) - 2):
         if j1 <= j2:
             b = x2
             x2 = x1
             j2 = j1
-            x1 = b - GOLDEN * (b - a)
-            j1, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x1, w, t_full,
-                                    t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
+            x1 = b - GOLDEN * (b - lo)
+            j1, k = equivalent_rate(tb, c, x1, k)
         else:
-            a = x1
+            lo = x1
             x1 = x2
             j1 = j2
-            x2 = a + GOLDEN * (b - a)
-            j2, k = equivalent_rate(p, tb, t_ret, step, state, s, pen, x2, w, t_full,
-                                    t_drag, t_extra, v_oc, r_dis, r_chg, cells, k)
+            x2 = lo + GOLDEN * (b - lo)
+            j2, k = equivalent_rate(tb, c, x2, k)
     best_f = x1 if j1 <= j2 else x2
     best_j = min(j1, j2)
-    j0, _ = equivalent_rate(p, tb, t_ret, step, state, s, pen, 0.0, w, t_full, t_drag, t_extra,
-                            v_oc, r_dis, r_chg, cells, k)
-    if j0 <= best_j:
-        return 0.0
+    if f3_least <= 0.0:           # (below F3*, J(0) is the penalty: more than any J here)
+        j0, _ = equivalent_rate(tb, c, 0.0, k)
+        if j0 <= best_j:
+            return 0.0
     return best_f
 
 
@@ -181,8 +250,9 @@ class ECMS(Strategy):
         How strongly s follows the SOC: s = s0 (1 + k_soc (SOC_target - SOC) / half the
         window) [-].
     candidates : int
-        Forces tried each step by the golden-section search over the e-axle's range (which
-        narrows it to 0.618^(candidates - 1) of its width); F3 = 0 is tried as well.
+        Forces tried each step by the golden-section search over the forces of the e-axle's
+        range that the engine can follow (which narrows it to 0.618^(candidates - 1) of its
+        width); F3 = 0 is tried as well.
     """
 
     name = "ecms"
