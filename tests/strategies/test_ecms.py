@@ -61,7 +61,7 @@ class ScannedECMS(ECMS):
     def setup(self, ctx):
         d = super().setup(ctx)
         self.rows = np.zeros((ROWS + 1, d.plan.shape[1] + 1))
-        return StrategyData(sdata=d.sdata, plan=self.rows)
+        return StrategyData(sdata=d.sdata, mem=d.mem, plan=self.rows)
 
 
 def test_ecms_finds_the_least_equivalent_consumption(vecto_dir):

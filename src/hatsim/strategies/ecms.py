@@ -45,6 +45,8 @@ from hatsim.sim.tables import scratch_row, unpack
 from hatsim.strategies.base import Strategy, StrategyData, decision, register
 
 (E_S0, E_K_SOC, E_SOC_TARGET, E_HALF_WINDOW, E_N_CAND, E_V_MIN, E_PENALTY) = range(7)
+M_HINT = 0
+"""Position in ``mem`` of the fuel map's triangle of the last step's first candidate."""
 
 
 @inline
@@ -192,10 +194,12 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
     if lo >= b:
         return b
     f3_least = lo
-    k = -1
     x1 = b - GOLDEN * (b - lo)
     x2 = lo + GOLDEN * (b - lo)
-    j1, k = equivalent_rate(tb, c, x1, k)
+    # the first candidate's triangle of the fuel map is tried first where the last step's
+    # first candidate lay (kept in mem: the operating point moves little from step to step)
+    j1, k = equivalent_rate(tb, c, x1, int(mem[M_HINT]))
+    mem[M_HINT] = k
     j2, k = equivalent_rate(tb, c, x2, k)
     for _ in range(int(sdata[E_N_CAND]) - 2):
         if j1 <= j2:
@@ -286,4 +290,4 @@ class ECMS(Strategy):
         sd[E_V_MIN] = 2.0
         sd[E_PENALTY] = 1e3          # g/s per N m beyond the engine's full load
         n_gears = len(ctx.truck.driveline.gears)
-        return StrategyData(sdata=sd, plan=np.zeros((1, n_gears + 1)))
+        return StrategyData(sdata=sd, mem=np.full(1, -1.0), plan=np.zeros((1, n_gears + 1)))
