@@ -45,8 +45,9 @@ from hatsim.sim.tables import scratch_row, unpack
 from hatsim.strategies.base import Strategy, StrategyData, decision, register
 
 (E_S0, E_K_SOC, E_SOC_TARGET, E_HALF_WINDOW, E_N_CAND, E_V_MIN, E_PENALTY) = range(7)
-M_HINT = 0
-"""Position in ``mem`` of the fuel map's triangle of the last step's first candidate."""
+(M_HINT_X1, M_HINT_X2, M_HINT_ZERO) = range(3)
+"""Positions in ``mem`` of the fuel map's triangles of the last step's first and second
+candidates and of F3 = 0 (-1: none)."""
 
 
 @inline
@@ -196,11 +197,12 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
     f3_least = lo
     x1 = b - GOLDEN * (b - lo)
     x2 = lo + GOLDEN * (b - lo)
-    # the first candidate's triangle of the fuel map is tried first where the last step's
-    # first candidate lay (kept in mem: the operating point moves little from step to step)
-    j1, k = equivalent_rate(tb, c, x1, int(mem[M_HINT]))
-    mem[M_HINT] = k
-    j2, k = equivalent_rate(tb, c, x2, k)
+    # the first two candidates' and F3 = 0's triangles of the fuel map are tried first where
+    # the last step's lay (kept in mem: the operating points move little from step to step)
+    j1, k = equivalent_rate(tb, c, x1, int(mem[M_HINT_X1]))
+    mem[M_HINT_X1] = k
+    j2, k = equivalent_rate(tb, c, x2, int(mem[M_HINT_X2]))
+    mem[M_HINT_X2] = k
     for _ in range(int(sdata[E_N_CAND]) - 2):
         if j1 <= j2:
             b = x2
@@ -217,7 +219,8 @@ def ecms_decide(step, state, params, fbuf, ibuf, index, sdata, mem, plan):
     best_f = x1 if j1 <= j2 else x2
     best_j = min(j1, j2)
     if f3_least <= 0.0:           # (below F3*, J(0) is the penalty: more than any J here)
-        j0, _ = equivalent_rate(tb, c, 0.0, k)
+        j0, k = equivalent_rate(tb, c, 0.0, int(mem[M_HINT_ZERO]))
+        mem[M_HINT_ZERO] = k
         if j0 <= best_j:
             return 0.0
     return best_f
@@ -290,4 +293,4 @@ class ECMS(Strategy):
         sd[E_V_MIN] = 2.0
         sd[E_PENALTY] = 1e3          # g/s per N m beyond the engine's full load
         n_gears = len(ctx.truck.driveline.gears)
-        return StrategyData(sdata=sd, mem=np.full(1, -1.0), plan=np.zeros((1, n_gears + 1)))
+        return StrategyData(sdata=sd, mem=np.full(3, -1.0), plan=np.zeros((1, n_gears + 1)))
