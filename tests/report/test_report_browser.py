@@ -169,9 +169,10 @@ def test_run_report_renders_tables_images_and_kpis(browser, run_report):
     assert "fuel [L/100km]" in summary["heads"]
     for key in ("distance_km", "fuel_l_per_100km", "peak_em_power_kw", "soc_end"):
         assert fmt(kpis[key]) in summary["cells"], key
-    # the KPI values as kpis.json has them, rounded as a reader would compare them
-    assert f"{kpis['fuel_l_per_100km']:.4g}" in page["text"]
-    assert f"{kpis['trip_time_s']:.5g}" in page["text"]
+    # the KPI values as kpis.json has them, printed by the report's formatter (a reader's
+    # own rounding of 569.4189 to 5 digits, 569.42, is not a substring of its 569.419)
+    assert fmt(kpis["fuel_l_per_100km"]) in page["text"]
+    assert fmt(kpis["trip_time_s"]) in page["text"]
     # the scenario echoed back and its checksum
     import hashlib
 
