@@ -188,6 +188,13 @@ def test_streamed_files_are_those_of_the_whole_series(tmp_path):
     fuel = (whole.df["fuel_rate_g_per_s"] * whole.df["dt_s"]).sum()
     assert (streamed.df["fuel_rate_g_per_s"] * streamed.df["dt_s"]).sum() == \
         pytest.approx(fuel, rel=1e-12)
+    # the report says its figures are drawn from merged rows; not for the whole series
+    from hatsim.report.html import report_html
+
+    steps = f"{whole.kpis['steps']:,} steps of the trip, consecutive steps merged"
+    assert f"the figures show {len(streamed.df):,} rows for the {steps}" in \
+        report_html(streamed, title="t")
+    assert "consecutive steps merged" not in report_html(whole, title="t")
 
 
 def test_run_output_interval(tmp_path, capsys):

@@ -167,6 +167,13 @@ def report_html(results, *, title: str, scenario=None, comparison=None,
         comp = {"runs": [str(i) for i in comparison.index],
                 "rows": [{"key": c, "values": [fmt(comparison.loc[i, c])
                                                for i in comparison.index]} for c in cols]}
+    # a series streamed to disk or written at an output interval has fewer rows than the
+    # trip has steps: say what the figures show
+    series_notes = [f"{name}: the figures show {len(r.df):,} rows for the {r.kpis['steps']:,}"
+                    " steps of the trip, consecutive steps merged (powers as means over the "
+                    "time of each row, states at its end); the KPIs are those of every step."
+                    for name, r in runs.items()
+                    if r.df is not None and "steps" in r.kpis and len(r.df) != r.kpis["steps"]]
     first = next(iter(runs.values()))
     template = _environment().get_template("report.html.j2")
     return template.render(
@@ -174,6 +181,7 @@ def report_html(results, *, title: str, scenario=None, comparison=None,
         generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         runs=list(runs), summary=_kpi_rows(runs, SUMMARY_KPIS),
         all_kpis=_kpi_rows(runs, _all_keys(runs)), comparison=comp, images=images,
+        series_notes=series_notes,
         route={"name": first.route.name, "length_km": fmt(first.route.length_m / 1000.0)},
         scenario_text=scenario_text,
         scenario_path=None if scenario is None else str(scenario.source),
