@@ -248,3 +248,38 @@ def test_run_interrupted_while_streaming_leaves_out_as_it_was(tmp_path, monkeypa
     assert len(calls) == 2
     assert sorted(p.name for p in out.iterdir()) == ["timeseries.csv"]
     assert (out / "timeseries.csv").read_text() == "old\n"
+
+
+def test_scenario_output_interval_and_the_option_over_it(tmp_path, capsys):
+    """A scenario's [output] interval sets the rows; --output-interval overrides it."""
+    sc = tmp_path / "sc.toml"
+    sc.write_text(EXAMPLE.read_text() + '\n[output]\ninterval = "100m"\n')
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(sc), "--out", str(tmp_path / "a"), "--json", "--no-figure"])
+    assert ei.value.code == 0
+    k = json.loads(capsys.readouterr().out)
+    df = pd.read_csv(tmp_path / "a" / "timeseries.csv")
+    assert abs(len(df) - k["distance_km"] * 10) <= 2
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(sc), "--out", str(tmp_path / "b"), "--no-figure",
+              "--output-interval", "step"])
+    assert ei.value.code == 0
+    assert len(pd.read_csv(tmp_path / "b" / "timeseries.csv")) == k["steps"]
+
+
+@pytest.mark.parametrize("section, text", [
+    ('[output]\ninterval = "soon"\n', "output.interval = 'soon' is not an output interval"),
+    ("[output]\ninterval = 5\n", "output.interval = 5 must be a string"),
+    ('[output]\nevery = "1s"\n', "output.every: unknown field (allowed: interval)"),
+    ('output = "1s"\n', "output = '1s' must be a table ([output])")])
+def test_scenario_bad_output_section(tmp_path, capsys, section, text):
+    sc = tmp_path / "sc.toml"
+    # a table at the end, a bare key before the file's first table
+    sc.write_text(EXAMPLE.read_text() + "\n" + section if section.startswith("[")
+                  else section + EXAMPLE.read_text())
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(sc), "--out", str(tmp_path / "o"), "--no-figure"])
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert text in err and str(sc) in err
+    assert not (tmp_path / "o").exists()

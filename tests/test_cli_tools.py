@@ -163,7 +163,7 @@ def test_template_defaults_are_the_models(capsys, tmp_path):
         if line.startswith("["):
             section = line.strip("[]")
             out.append(line)
-        elif (section in ("driver", "options", "energy") and line.startswith("# ")
+        elif (section in ("driver", "options", "energy", "output") and line.startswith("# ")
               and " = " in line and "..." not in line and not line.startswith("#  ")):
             out.append(line[2:])
     path = tmp_path / "all.toml"
@@ -172,6 +172,7 @@ def test_template_defaults_are_the_models(capsys, tmp_path):
     assert set(data["options"]) == set(SimOptions.model_fields)
     sc = hatsim.load_scenario(path)
     assert (sc.driver, sc.options, sc.energy) == (Driver(), SimOptions(), EnergyOptions())
+    assert data["output"] == {"interval": "step"} and sc.output_interval is None
 
 
 def test_template_reads_the_field_docstrings_itself():

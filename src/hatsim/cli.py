@@ -127,11 +127,13 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Also print the KPIs as JSON."),
     figure: bool = typer.Option(True, "--figure/--no-figure", help="Write the figures "
                                 "(PNG) and report.html."),
-    output_interval: str = typer.Option("step", "--output-interval", help="Rows of the "
-                                        "time series: every step ('step'), or one per time "
-                                        "('1s', '2min') or distance ('10m', '0.5km'), its "
-                                        "powers the means over the row. The KPIs are the "
-                                        "steps' whatever it is."),
+    output_interval: Optional[str] = typer.Option(None, "--output-interval", help="Rows of "
+                                                  "the time series: every step ('step'), or "
+                                                  "one per time ('1s', '2min') or distance "
+                                                  "('10m', '0.5km'), its powers the means over "
+                                                  "the row; default the scenario's [output] "
+                                                  "interval, else every step. The KPIs are "
+                                                  "the steps' whatever it is."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (there is none "
                                "either when stderr is not a terminal)."),
 ):
@@ -155,7 +157,8 @@ def run(
 
         try:
             sc = load_scenario(scenario)
-            interval = parse_interval(output_interval)
+            interval = (sc.output_interval if output_interval is None
+                        else parse_interval(output_interval))
             with atomic_output(out, tuple(TIMESERIES_FORMATS.values()) + ("kpis.json",)) as box:
                 phases.start("simulating, writing the time series")
                 try:

@@ -50,7 +50,7 @@ from hatsim.road import Route, paper_profile
 from hatsim.strategies import Strategy, strategy_by_name
 from hatsim.vehicle import Truck, build, merged, preset, with_overrides
 
-TOP_KEYS = {"truck", "route", "driver", "strategy", "options", "energy", "name"}
+TOP_KEYS = {"truck", "route", "driver", "strategy", "options", "energy", "output", "name"}
 
 
 @dataclass
@@ -66,6 +66,9 @@ class Scenario:
     inputs: tuple[Path, ...] = ()
     """Every file the scenario read: the scenario itself, its route file, a strategy's plan
     or module file (absolute paths; the report gives their checksums)."""
+    output_interval: tuple[str, float] | None = None
+    """``[output] interval``: the time series' rows, every step (None) or one per time
+    ('s', x) or distance ('m', x) (:func:`hatsim.timeseries.parse_interval`)."""
 
 
 def _route(spec: dict, base: Path, src: str, inputs: list | None = None) -> Route:
@@ -213,7 +216,7 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
     if bad:
         raise HatsimInputError(f"{sorted(bad)[0]}: unknown section (allowed: "
                                f"{', '.join(sorted(TOP_KEYS))})", source=src)
-    for key in ("truck", "route", "driver", "options", "energy"):
+    for key in ("truck", "route", "driver", "options", "energy", "output"):
         if key in data and not isinstance(data[key], dict):
             raise HatsimInputError(f"{key} = {data[key]!r} must be a table ([{key}])",
                                    source=src)
@@ -283,7 +286,26 @@ def scenario_from_data(data: dict, base: Path, src: str, *, name: str = "scenari
         raise HatsimInputError(f"{where}: {exc}", source=src) from None
     return Scenario(name=data.get("name", name), truck=truck, route=route, driver=driver,
                     strategy=strategy, options=options, source=src, energy=energy,
-                    inputs=tuple(inputs))
+                    inputs=tuple(inputs), output_interval=_output_interval(data, src))
+
+
+def _output_interval(data: dict, src: str):
+    """``[output] interval`` of a scenario ('step', '1s', '10m', ...), parsed."""
+    from hatsim.timeseries import parse_interval
+
+    spec = data.get("output", {})
+    bad = set(spec) - {"interval"}
+    if bad:
+        raise HatsimInputError(f"output.{sorted(bad)[0]}: unknown field (allowed: interval)",
+                               source=src)
+    text = spec.get("interval", "step")
+    if not isinstance(text, str):
+        raise HatsimInputError(f"output.interval = {text!r} must be a string such as 'step', "
+                               "'1s' or '10m'", source=src)
+    try:
+        return parse_interval(text, field="output.interval")
+    except HatsimInputError as exc:
+        raise HatsimInputError(str(exc), source=src, field=exc.field) from None
 
 
 def _built(model, spec: dict, src: str, prefix: str, cache: dict | None):

@@ -217,6 +217,16 @@ def _strategy_lines() -> list[str]:
     return lines
 
 
+def _output_lines() -> list[str]:
+    """The ``[output]`` section: the time series' interval."""
+    return ["[output]",
+            '# interval = "step"',
+            "#     the time series' rows: every step, or one per time (\"1s\", \"2min\") or",
+            "#     distance (\"10m\", \"0.5km\"), powers as means over the row; the KPIs are",
+            "#     every step's (hatsim run --output-interval overrides it)"]
+
+
+
 def scenario_template() -> str:
     """The template's text (TOML; it loads as it is, with the default preset and the
     paper's road)."""
@@ -235,5 +245,6 @@ def scenario_template() -> str:
     driver = model_lines(Driver, "driver")
     driver.insert(1, "# cruise_speed_kmh = ...  (instead of cruise_speed_mps)")
     parts = [head, truck, [""], _route_lines(), [""], driver, [""], _strategy_lines(), [""],
-             model_lines(SimOptions, "options"), [""], model_lines(EnergyOptions, "energy")]
+             model_lines(SimOptions, "options"), [""], model_lines(EnergyOptions, "energy"),
+             [""], _output_lines()]
     return "\n".join(line for part in parts for line in part) + "\n"
