@@ -107,10 +107,10 @@ def _run_writers(res, kpis: dict, title: str, source, figure: bool,
     """The files of one run's --out: the time series (unless ``timeseries`` is False: they
     were streamed) and ``kpis``, and with ``figure`` the figures and report.html
     (``source``: the scenario or VECTO job the report echoes)."""
-    from hatsim.io.export import dumps, timeseries_writers
+    from hatsim.io.export import kpis_writer, timeseries_writers
 
     writers = (timeseries_writers(res.df, kpis) if timeseries
-               else {"kpis.json": lambda p: p.write_text(dumps(kpis) + "\n")})
+               else {"kpis.json": kpis_writer(kpis)})
     if figure:
         from hatsim.report.figures import timeseries_figure
         from hatsim.report.html import report_writers
@@ -151,7 +151,7 @@ def run(
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
         from hatsim.io.export import (TIMESERIES_FORMATS, atomic_output, dumps,
-                                      simulate_to_files)
+                                      simulate_to_files, write_files)
         from hatsim.io.scenario import load_scenario
         from hatsim.timeseries import parse_interval
 
@@ -170,9 +170,7 @@ def run(
                                            field=exc.field) from None
                 writers = _run_writers(res, res.kpis, sc.name, sc, figure, timeseries=False)
                 phases.add(len(writers))
-                for name, write in writers.items():
-                    phases.start(f"writing {name}")
-                    write(box.tmp / name)
+                write_files(box.tmp, writers, on_file=lambda n: phases.start(f"writing {n}"))
         except HatsimInputError as exc:
             _fail(exc)
     _fail_if_incomplete(res, str(scenario), out)

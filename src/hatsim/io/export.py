@@ -163,10 +163,7 @@ def write_atomically(out_dir: Path, writers: dict[str, Callable[[Path], object]]
         The files put in place (none if a signal arrived while they were moved).
     """
     with atomic_output(out_dir, list(writers)) as box:
-        for name, write in writers.items():
-            if on_file is not None:
-                on_file(name)
-            write(box.tmp / name)
+        write_files(box.tmp, writers, on_file)
     return box.moved
 
 
@@ -201,13 +198,35 @@ def _put_back(out_dir: Path, aside: Path, moved: list[str], replaced: list[str])
         (aside / name).replace(out_dir / name)
 
 
+TIMESERIES_FORMATS = {"parquet": "timeseries.parquet", "csv": "timeseries.csv"}
+"""The time series' formats and their files' names."""
+CSV_FLOAT_FORMAT = "%.6g"
+"""How the time series' CSV writes its numbers."""
+
+
+def kpis_writer(kpis: dict) -> Callable[[Path], object]:
+    """The writer of ``kpis.json``."""
+    return lambda p: p.write_text(dumps(kpis) + "\n")
+
+
 def timeseries_writers(df, kpis: dict) -> dict[str, Callable[[Path], object]]:
     """Writers for ``timeseries.parquet``, ``timeseries.csv`` and ``kpis.json``."""
     return {
-        "timeseries.parquet": lambda p: df.to_parquet(p, index=False),
-        "timeseries.csv": lambda p: df.to_csv(p, index=False, float_format="%.6g"),
-        "kpis.json": lambda p: p.write_text(dumps(kpis) + "\n"),
+        TIMESERIES_FORMATS["parquet"]: lambda p: df.to_parquet(p, index=False),
+        TIMESERIES_FORMATS["csv"]: lambda p: df.to_csv(p, index=False,
+                                                      float_format=CSV_FLOAT_FORMAT),
+        "kpis.json": kpis_writer(kpis),
     }
+
+
+def write_files(folder: Path, writers: dict[str, Callable[[Path], object]],
+                on_file: Callable[[str], object] | None = None) -> None:
+    """Call each writer with ``folder / name``, ``on_file(name)`` first (a progress bar's
+    phases)."""
+    for name, write in writers.items():
+        if on_file is not None:
+            on_file(name)
+        write(Path(folder) / name)
 
 
 class TimeseriesFiles:
@@ -248,7 +267,8 @@ class TimeseriesFiles:
         if self.csv_path is not None:
             if self._csv is None:
                 self._csv = open(self.csv_path, "w", newline="")
-            df.to_csv(self._csv, index=False, header=self.rows == 0, float_format="%.6g")
+            df.to_csv(self._csv, index=False, header=self.rows == 0,
+                      float_format=CSV_FLOAT_FORMAT)
         self.rows += len(df)
 
     def close(self) -> None:
@@ -261,10 +281,6 @@ class TimeseriesFiles:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-TIMESERIES_FORMATS = {"parquet": "timeseries.parquet", "csv": "timeseries.csv"}
-"""The time series' formats and their files' names."""
 
 
 def simulate_to_files(folder: Path, truck, route, strategy="none", driver=None, options=None,
@@ -308,8 +324,7 @@ def simulate_to_files(folder: Path, truck, route, strategy="none", driver=None, 
     if unknown:
         raise HatsimInputError(f"unknown time series format {unknown[0]!r}; allowed: "
                                f"{', '.join(TIMESERIES_FORMATS)}", field="formats")
-    if isinstance(output_interval, str) or output_interval is None:
-        output_interval = parse_interval(output_interval, field="output_interval")
+    output_interval = parse_interval(output_interval, field="output_interval")
     folder = Path(folder)
     paths = {f: folder / TIMESERIES_FORMATS[f] for f in formats}
     rows = Decimator(output_interval)
