@@ -129,6 +129,11 @@ _TRIP_PEAKS = (("engine_power_w", "max"), ("em_power_w", "max"), ("em_power_w", 
 _ELECTRIC_PEAKS = (("em_electric_power_w", "max"), ("soc", "min"), ("soc", "max"))
 
 
+def has_electric(truck) -> bool:
+    """Whether a trip of ``truck`` has e-axle and battery figures (an e-axle or a battery)."""
+    return truck.eaxle.enabled or truck.battery is not None
+
+
 class TripSums:
     """What the trip KPIs need of a time series, gathered chunk by chunk.
 
@@ -364,7 +369,7 @@ class TripSums:
         k["completed"] = bool(n and end_s >= route.distance_m[-1] - 0.5)
         k["steps"] = int(n)
         k["energy_balance_residual"] = self.energy_balance()["residual_rel"]
-        if truck.eaxle.enabled or truck.battery is not None:
+        if has_electric(truck):
             if not self.electric:
                 raise ValueError("TripSums(electric=False) cannot give a hybrid's KPIs")
             k.update(self.electric_kpis(truck, soc_start))
@@ -484,8 +489,7 @@ def trip_kpis(df, truck, route, fuel: FuelSpec = DIESEL, *, drive_mode: int = 1,
     drive_mode : int
         The ``driver_mode`` code of driving (the speed error is taken there).
     """
-    electric = truck.eaxle.enabled or truck.battery is not None
-    return (TripSums(drive_mode, electric).add(df)
+    return (TripSums(drive_mode, has_electric(truck)).add(df)
             .kpis(truck, route, fuel, energy=energy, soc_start=soc_start))
 
 

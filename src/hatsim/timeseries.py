@@ -62,9 +62,13 @@ _INTERVAL = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(s|m|km|min
 _UNIT_FACTOR = {"s": ("s", 1.0), "min": ("s", 60.0), "m": ("m", 1.0), "km": ("m", 1000.0)}
 
 
-def parse_interval(text: str | None, field: str = "--output-interval") -> tuple[str, float] | None:
+def parse_interval(text: str | tuple[str, float] | None,
+                   field: str = "--output-interval") -> tuple[str, float] | None:
     """``'step'`` (or None) -> None, every step; ``'1s'``, ``'0.5 s'``, ``'2min'`` -> ('s', x);
-    ``'10m'``, ``'0.1km'`` -> ('m', x). Bad text raises :class:`HatsimInputError`."""
+    ``'10m'``, ``'0.1km'`` -> ('m', x); a (kind, x) already parsed is returned as it is.
+    Bad text raises :class:`HatsimInputError`."""
+    if isinstance(text, tuple):
+        return text
     if text is None or text.strip().lower() in ("", "step", "steps"):
         return None
     m = _INTERVAL.match(text.strip().lower())

@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from hatsim.errors import HatsimInputError, from_validation_error
-from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, TripSums
+from hatsim.kpis import DIESEL, FuelSpec, RecordColumns, TripSums, has_electric
 from hatsim.params import Driver, EnergyOptions, SimOptions, check_energy_mode
 from hatsim.road import Route
 from hatsim.sim import layout
@@ -170,20 +170,15 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
 
     from hatsim.timeseries import Decimator, parse_interval
 
-    if isinstance(output_interval, str) or output_interval is None:
-        output_interval = parse_interval(output_interval, field="output_interval")
-    rows = Decimator(output_interval)
+    rows = Decimator(parse_interval(output_interval, field="output_interval"))
     kept: list[np.ndarray] = []
-    kpis, truck, strategy, driver, options = _run(
-        truck, route, strategy, driver, options, fuel, energy,
-        lambda chunk: kept.append(rows.feed(chunk)))
+    res = simulate_streamed(truck, route, strategy, driver, options, fuel=fuel, energy=energy,
+                            sink=lambda chunk: kept.append(rows.feed(chunk)))
     kept.append(rows.flush())
     kept = [c for c in kept if c.size]
-    records = (kept[0] if len(kept) == 1 else np.concatenate(kept) if kept
-               else np.zeros(0, layout.OUTPUT_DTYPE))
-    del kept
-    return Result(df=pd.DataFrame(records), kpis=kpis, truck=truck, route=route,
-                  driver=driver, options=options, strategy=strategy.name)
+    res.df = pd.DataFrame(kept[0] if len(kept) == 1 else np.concatenate(kept) if kept
+                          else np.zeros(0, layout.OUTPUT_DTYPE))
+    return res
 
 
 def simulate_kpis(truck: Truck, route: Route, strategy: Strategy | str = "none",
@@ -226,8 +221,8 @@ def simulate_streamed(truck: Truck, route: Route, strategy: Strategy | str = "no
 
 
 def _run(truck, route, strategy, driver, options, fuel, energy, sink):
-    """The run behind :func:`simulate` and :func:`simulate_kpis`: the KPIs summed over the
-    record chunks, each chunk then given to ``sink`` (if any)."""
+    """The run behind :func:`simulate_streamed` and :func:`simulate_kpis`: the KPIs summed
+    over the record chunks, each chunk then given to ``sink`` (if any)."""
     if not isinstance(truck, Truck):
         raise HatsimInputError(f"truck must be a hatsim Truck (e.g. hatsim.preset('generic_40t'))"
                                f", not {type(truck).__name__}", field="truck")
@@ -241,7 +236,7 @@ def _run(truck, route, strategy, driver, options, fuel, energy, sink):
     check_energy_mode(truck, energy)
     strategy = _strategy(strategy)
     truck = strategy.vehicle(truck)
-    sums = TripSums(MODE_DRIVE, electric=truck.eaxle.enabled or truck.battery is not None)
+    sums = TripSums(MODE_DRIVE, electric=has_electric(truck))
     for chunk in record_chunks(truck, route, strategy, driver, options, energy):
         sums.add(RecordColumns(chunk))
         if sink is not None:
