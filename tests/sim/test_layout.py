@@ -72,17 +72,3 @@ def test_pack_refuses_a_table_the_layout_does_not_declare():
     with pytest.raises(ValueError, match="missing: engine.drag_torque_nm"):
         tables.pack(arrays)
 
-
-def test_pack_with_release_gives_the_same_buffers_and_lets_go():
-    """Packing with ``release`` (what loop_inputs does, so a long route's tables are not
-    held twice) gives the same buffers and index, and empties the dicts it packed."""
-    li = loop_inputs(preset("eu-40t-etrailer"), paper_profile(), Driver(), SimOptions())
-    arrays = {g: {n: a.copy() for n, a in getattr(li.tables, g)._asdict().items()}
-              for g in layout.TABLE_GROUPS}
-    kept = tables.pack(arrays)
-    released = tables.pack(arrays, release=True)
-    for a, b in zip(kept, released):
-        np.testing.assert_array_equal(a, b)
-    for a, b in zip(kept, (li.fbuf, li.ibuf, li.index)):
-        np.testing.assert_array_equal(a, b)
-    assert all(not group for group in arrays.values())

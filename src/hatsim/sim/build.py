@@ -443,15 +443,10 @@ def _engine_driveline_cached(engine_json: str, driveline_json: str, options_json
 
 
 def _inputs(params: dict, tabs: dict) -> LoopInputs:
-    """The parameter record and the packed tables (``tabs`` is emptied)."""
     par = layout.new_params()
     for group, values in params.items():
         _fill(par[0], group, values)
-    # group dicts of this call's own (``tabs`` is emptied): packing empties them, so a table
-    # no cache holds (a long route's, ROAD_CACHE_MAX_SAMPLES) is freed once it is packed
-    own = {g: dict(t) for g, t in tabs.items()}
-    tabs.clear()
-    fbuf, ibuf, index = tables.pack(own, release=True)
+    fbuf, ibuf, index = tables.pack(tabs)
     return LoopInputs(par, fbuf, ibuf, index)
 
 
@@ -471,7 +466,6 @@ def loop_inputs(truck: Truck, route: Route, driver: Driver, options: SimOptions,
                      "t_end_max_s": t_end_max}
     tabs["road"] = road
     tabs["driver"] = drv
-    del road, drv
     return _inputs(params, tabs)
 
 

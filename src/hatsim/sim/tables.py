@@ -22,7 +22,7 @@ INDEX_COLUMNS = 5
 """Columns of the index: buffer (0 float, 1 int), offset, and up to three dimensions."""
 
 
-def pack(arrays: dict[str, dict[str, np.ndarray]], *, release: bool = False):
+def pack(arrays: dict[str, dict[str, np.ndarray]]):
     """Pack the tables into (float buffer, int buffer, index).
 
     Parameters
@@ -31,10 +31,6 @@ def pack(arrays: dict[str, dict[str, np.ndarray]], *, release: bool = False):
         ``{group: {name: array}}`` holding every table of
         :data:`hatsim.sim.layout.TABLE_GROUPS`, each with the declared number of
         dimensions (an empty array where a truck has nothing to put).
-    release : bool
-        Drop each table from its group's dict once it is copied into the buffers, so a long
-        route's tables are not held twice while they are packed (the caller's dicts are
-        emptied).
 
     Returns
     -------
@@ -69,9 +65,6 @@ def pack(arrays: dict[str, dict[str, np.ndarray]], *, release: bool = False):
         buf = ibuf if index[k, 0] else fbuf
         a = np.asarray(arrays[group][name])
         buf[index[k, 1]:index[k, 1] + a.size] = a.ravel()
-        if release:
-            del arrays[group][name]
-        del a
     return fbuf, ibuf, index
 
 
