@@ -176,8 +176,10 @@ def simulate(truck: Truck, route: Route, strategy: Strategy | str = "none",
                             sink=lambda chunk: kept.append(rows.feed(chunk)))
     kept.append(rows.flush())
     kept = [c for c in kept if c.size]
-    res.df = pd.DataFrame(kept[0] if len(kept) == 1 else np.concatenate(kept) if kept
-                          else np.zeros(0, layout.OUTPUT_DTYPE))
+    records = (kept[0] if len(kept) == 1 else np.concatenate(kept) if kept
+               else np.zeros(0, layout.OUTPUT_DTYPE))
+    del kept                 # the chunks go before the frame is built from their copy
+    res.df = pd.DataFrame(records)
     return res
 
 
