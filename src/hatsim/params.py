@@ -71,6 +71,21 @@ class SimOptions(Model):
     """Longest time step [s]."""
     ds_max_m: bounded(0.01, 50) = 2.0
     """Longest distance step [m]: dt = min(dt_max, ds_max / v)."""
+    adaptive_steps: StrictBool = False
+    """Long steps where nothing changes (opt-in, not yet the default: see
+    docs/simulation.md for what it does not yet hold): a steady cruise at the target (clutch
+    closed, no shift, no limit reached), look-ahead coasting and standing at idle take steps
+    of up to ``dt_cruise_max_s`` / ``ds_cruise_max_m``, ended where the target changes, an
+    envelope is crossed, the coasting ends or a stop is landed on; a launch takes steps of
+    at most ``dt_launch_max_s``; everything else ``dt_max_s`` / ``ds_max_m``. False: every
+    step is dt = min(dt_max, ds_max / v)."""
+    dt_cruise_max_s: bounded(0.001, 5) = 2.0
+    """Longest time step where nothing changes (``adaptive_steps``) [s]."""
+    ds_cruise_max_m: bounded(0.01, 200) = 50.0
+    """Longest distance step where nothing changes (``adaptive_steps``) [m]."""
+    dt_launch_max_s: bounded(0.001, 2) = 0.1
+    """Longest time step of a launch, from rest until the clutch locks (``adaptive_steps``)
+    [s]: the clutch's slip, the engine's run-up and the lock are resolved in it."""
     rotating_inertia: StrictBool = True
     """Include the wheels' and engine's rotating inertia (the paper's Q_i)."""
     driveline_losses: Literal["maps", "paper"] = "maps"

@@ -3,9 +3,10 @@
 truck, ``vecto`` profile) and the paper's road (generic 40 t, default driver). The table in
 docs/simulation.md comes from scripts/convergence.py.
 
-Measured (docs/simulation.md): every grid setting within 0.5 % but one, (20 m, 2 s) on
-Regional Delivery, FC +0.56 %; the default step within 0.14 % (Regional Delivery FC) and
-0.16 % (paper road, time): the issue's 0.1 % at the default step is not met. Before the step
+Measured (docs/simulation.md): the grid's settings within 0.5 %; the default step within
+0.17 % (Regional Delivery FC) and 0.16 % (paper road, time): the issue's 0.1 % at the
+default step is not met. With adaptive steps at the default, the paper road is within
+0.1 %, Regional Delivery +0.14 % FC. Before the step
 fixes, (2 m, 1 s) on Regional Delivery stepped over three stops (-5.6 % time) and (20 m, 2 s)
 burnt +4.6 % fuel (the P controller oscillating at kp dt = 4).
 """
@@ -19,8 +20,6 @@ from hatsim.sim.convergence import paper_road_trip, regional_delivery_trip, step
 DS_M = (0.5, 2.0, 5.0, 20.0)
 DT_S = (0.1, 0.5, 2.0)
 DEFAULT = (2.0, 0.5)
-OUTLIER = {("rd", 20.0, 2.0): 0.006}
-"""The grid's one setting outside 0.5 %, at its measured deviation (+0.56 % FC)."""
 
 
 @pytest.fixture(scope="module")
@@ -33,14 +32,26 @@ def grids(vecto_dir):
 def test_every_step_setting_within_half_a_percent(grids, trip):
     for ds in DS_M:
         for dt in DT_S:
-            tol = OUTLIER.get((trip, ds, dt), 0.005)
+            tol = 0.005
             f, t = grids[trip][ds, dt]
             assert abs(f) <= tol and abs(t) <= tol, (trip, ds, dt, f, t)
 
 
 @pytest.mark.parametrize("trip", ["rd", "paper"])
+def test_adaptive_steps_at_the_default_within_a_tenth_of_a_percent(trip, vecto_dir):
+    # long steps where nothing changes, 0.1 s steps in a launch, 2 m / 0.5 s elsewhere.
+    # Measured: Regional Delivery (vecto profile) FC +0.14 %, time +0.03 %; the paper's
+    # road +0.02 % / +0.00 % (the fixed default step: +0.17 % / -0.00 % and -0.06 % / -0.16 %)
+    run = regional_delivery_trip(vecto_dir) if trip == "rd" else paper_road_trip()
+    grid = step_convergence(run, [DEFAULT[0]], [DEFAULT[1]], adaptive=True)
+    f, t = grid[DEFAULT]
+    tol = 0.002 if trip == "rd" else 0.001
+    assert abs(f) <= tol and abs(t) <= tol, (trip, f, t)
+
+
+@pytest.mark.parametrize("trip", ["rd", "paper"])
 def test_default_step_close_to_the_fine_reference(grids, trip):
-    # 0.2 %: measured +0.14 % FC (Regional Delivery) and -0.16 % time (paper road)
+    # 0.2 %: measured +0.17 % FC (Regional Delivery) and -0.16 % time (paper road)
     f, t = grids[trip][DEFAULT]
     assert abs(f) <= 0.002 and abs(t) <= 0.002, (trip, f, t)
 
@@ -57,3 +68,25 @@ def test_a_step_spanning_several_samples_still_serves_every_stop(vecto_dir):
         df = res.df
         stood = df["dt_s"][df["driver_mode"] == 0].sum()
         assert stood == pytest.approx(job.route.stop_s.sum(), abs=1e-6), (ds, dt)
+
+
+def test_adaptive_steps_take_fewer_steps_and_keep_the_books():
+    # the paper's road: most of it a cruise at the target, each of its long steps a closed
+    # energy balance as any step's; the trip the same length and completed
+    from hatsim.params import SimOptions
+    from hatsim.road import paper_profile
+    from hatsim.sim.run import simulate
+    from hatsim.vehicle import preset
+
+    truck, road = preset("generic_40t"), paper_profile()
+    fixed = simulate(truck, road, "none", None, SimOptions())
+    res = simulate(truck, road, "none", None, SimOptions(adaptive_steps=True))
+    k, k0 = res.kpis, fixed.kpis
+    assert k["completed"] and k0["completed"]
+    assert k["steps"] < 0.6 * k0["steps"]
+    assert abs(k["energy_balance_residual"]) < 1e-9
+    df = res.df
+    assert df["dt_s"].max() == pytest.approx(2.0)          # dt_cruise_max_s
+    assert df["distance_m"].iloc[-1] == pytest.approx(road.length_m)
+    assert (df["dt_s"] * df["speed_mps"]).max() <= 50.0 * 1.05  # ds_cruise_max_m (end speed)
+    assert k["fuel_g_per_km"] == pytest.approx(k0["fuel_g_per_km"], rel=2e-3)

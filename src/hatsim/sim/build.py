@@ -442,6 +442,25 @@ def _engine_driveline_cached(engine_json: str, driveline_json: str, options_json
     return (*blocks, fuel_tables(eng))
 
 
+CRUISE_SPEED_TOL_MPS = 0.05
+"""A step may be long (``SimOptions.adaptive_steps``) when the speed is within this of the
+target [m/s] (0.18 km/h: a cruise the speed controller holds) ..."""
+CRUISE_ACCEL_TOL_MPS2 = 0.02
+"""... and the last step's acceleration within this [m/s^2] (0.02 m/s^2 changes the speed
+by 0.04 m/s over a 2 s step)."""
+
+
+def _sim(options: SimOptions, t_end_max_s: float) -> dict:
+    return {"dt_max_s": options.dt_max_s, "ds_max_m": options.ds_max_m,
+            "adaptive": int(options.adaptive_steps),
+            "dt_cruise_max_s": max(options.dt_cruise_max_s, options.dt_max_s),
+            "ds_cruise_max_m": max(options.ds_cruise_max_m, options.ds_max_m),
+            "dt_launch_max_s": min(options.dt_launch_max_s, options.dt_max_s),
+            "cruise_speed_tol_mps": CRUISE_SPEED_TOL_MPS,
+            "cruise_accel_tol_mps2": CRUISE_ACCEL_TOL_MPS2,
+            "t_end_max_s": t_end_max_s}
+
+
 def _inputs(params: dict, tabs: dict) -> LoopInputs:
     par = layout.new_params()
     for group, values in params.items():
@@ -462,8 +481,7 @@ def loop_inputs(truck: Truck, route: Route, driver: Driver, options: SimOptions,
     road, drv, t_end_max = _road_and_driver(route, driver, top)
     params["driver"] = _driver(driver, top)
     params["strategy"] = _strategy_flags(strategy)
-    params["sim"] = {"dt_max_s": options.dt_max_s, "ds_max_m": options.ds_max_m,
-                     "t_end_max_s": t_end_max}
+    params["sim"] = _sim(options, t_end_max)
     tabs["road"] = road
     tabs["driver"] = drv
     return _inputs(params, tabs)
@@ -477,8 +495,7 @@ def powertrain(truck: Truck, options: SimOptions | None = None) -> LoopInputs:
     params, tabs = _powertrain_groups(truck, options)
     params["driver"] = _driver(Driver())
     params["strategy"] = _strategy_flags(None)
-    params["sim"] = {"dt_max_s": options.dt_max_s, "ds_max_m": options.ds_max_m,
-                     "t_end_max_s": 0.0}
+    params["sim"] = _sim(options, 0.0)
     for group in ("road", "driver"):
         tabs[group] = {t.name: np.zeros((0,) * t.ndim, dtype=t.dtype)
                        for t in layout.TABLE_GROUPS[group]}

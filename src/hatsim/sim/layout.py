@@ -160,6 +160,13 @@ PARAMS: dict[str, tuple[Field, ...]] = {
     "sim": (
         F("dt_max_s", "s", "longest time step"),
         F("ds_max_m", "m", "longest distance step"),
+        F("adaptive", "-", "1: long steps where nothing changes (SimOptions.adaptive_steps)",
+          "i8"),
+        F("dt_cruise_max_s", "s", "longest time step where nothing changes"),
+        F("ds_cruise_max_m", "m", "longest distance step where nothing changes"),
+        F("dt_launch_max_s", "s", "longest time step of a launch (adaptive steps)"),
+        F("cruise_speed_tol_mps", "m/s", "a cruise step's speed within this of the target"),
+        F("cruise_accel_tol_mps2", "m/s^2", "and the last step's acceleration within this"),
         F("t_end_max_s", "s", "time budget of the trip"),
     ),
 }

@@ -2,9 +2,10 @@
 
 Each step (:func:`run_loop`):
 
-1. **locate**: the road under the truck (sample, elevation, the step's grade, the target);
-   a truck at rest on a stop sample starts standing there. A standing step idles the engine.
-2. **step length**: dt_max, or the time ds_max takes (cut to end a shift exactly on time).
+1. **locate**: the road under the truck (sample, elevation, the target); a truck at rest on
+   a stop sample starts standing there. A standing step idles the engine.
+2. **step length**: dt_max, or the time ds_max takes, or a long step where nothing changes
+   (cut to end a shift exactly on time); the step's grade over the distance it will cover.
 3. **driver demand**: envelopes, look-ahead coasting, braking, the speed controller: the
    acceleration command and the driver's mode; landing on stops and on the end of the road.
 4. **resistances**: drag, axle loads with load transfer, rolling and grade resistance; the
@@ -92,12 +93,14 @@ def stand(p, tb, st, sv, row):
     d = st.driver
     I_e = p.engine.inertia_kgm2
     p_aux = p.engine.aux_power_w
-    dt = min(p.sim.dt_max_s, d.stand_left_s)
+    w_prev = st.engine.speed_radps
+    w_e = p.engine.idle_speed_radps
+    # at idle, standing changes nothing: a long step (adaptive steps)
+    dt = min(p.sim.dt_cruise_max_s if p.sim.adaptive > 0 and w_prev == w_e
+             else p.sim.dt_max_s, d.stand_left_s)
     d.stand_left_s -= dt
     if d.stand_left_s < 1e-9:
         d.stand_left_s = 0.0
-    w_prev = st.engine.speed_radps
-    w_e = p.engine.idle_speed_radps
     p_fly = 0.5 * I_e * (w_e * w_e - w_prev * w_prev) / dt
     t_e = (p_aux + p_fly) / w_e
     st.gearbox.clutch = 0
@@ -169,7 +172,7 @@ def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan)
     k = 0
     while k < n_max and not st.vehicle.at_end:
         # ------------------------------------------------------------ locate
-        road.locate(p, rd, st, sv)
+        road.locate(rd, st, sv)
         driver.arrive_at_stop(rd, st, sv)
         row = out[k]
         d = st.driver
@@ -183,7 +186,8 @@ def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan)
             k += 1
             continue
         # ------------------------------------------------------------ step length
-        dt = driver.step_length(p, tb.driver, st)
+        dt = driver.step_length(p, tb, st, sv)
+        road.step_grade(rd, st, sv, st.vehicle.speed_mps * dt)
         shift_left = st.gearbox.shift_left_s
         if shift_left > 0.0:
             # a traction interruption ends exactly on time (VECTO too); what is left of it is

@@ -101,9 +101,12 @@ def record_chunks(truck: Truck, route: Route, strategy: Strategy, driver: Driver
     # the class's compiled function itself (on an instance it would be bound as a method)
     decide = vars(strategy).get("decide", type(strategy).decide)
     if chunk_rows is None:
-        # distance steps plus standing and slow time steps
-        chunk_rows = min(int(2.5 * route.length_m / options.ds_max_m
-                             + float(np.sum(route.stop_s)) / options.dt_max_s + 10_000),
+        # distance steps (about half of them long ones with adaptive steps: a VECTO mission
+        # takes 0.6 of route / ds_max, a constant-speed road far fewer), standing time steps
+        # and the slow ones of launches; a trip that needs more goes on in the next chunk
+        per_m = (0.7 if options.adaptive_steps else 1.2) / options.ds_max_m
+        chunk_rows = min(int(per_m * route.length_m
+                             + float(np.sum(route.stop_s)) / options.dt_max_s + 2_000),
                          CHUNK_ROWS_MAX)
     state, step, mem = layout.new_state(), layout.new_step(), mem.copy()
     done_rows = 0

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from hatsim.sim.compiled import inline, interp1
+from hatsim.sim.components import eaxle
 from hatsim.sim.components.road import seg_index
 
 MODE_STAND = 0
@@ -90,16 +91,26 @@ def envelope_at(s, i, sg, env, vt, stop, d0_v, d0_d, lac_dec, is_brake, stop_don
 
 
 @inline
-def envelope_cut(v, dt, s0, s1, e0, e1, vt):
-    """The step's length [s] cut to end just past where speed v [m/s], held over the step
-    from s0 to s1 [m], crosses an envelope that is e0 at s0 and e1 at s1 (linear between; only an
-    envelope below the target binds); dt unchanged where it does not cross, and never cut
-    below a tenth of itself."""
-    if v > e0 + 1e-3 or v <= e1 + 1e-3 or e1 >= vt - 1e-6 or e0 <= e1:
+def envelope_cut(v, v1, dt, s0, s1, e0, e1, vt):
+    """The step's length [s] cut to end just past where the truck, its speed going from v to
+    v1 [m/s] over the step from s0 to s1 [m], starts to be bound by an envelope that is e0
+    at s0 and e1 at s1 (both linear between): where the envelope falls below both the speed
+    and the target (only an envelope below the target binds), as :func:`demand` judges it,
+    with 1e-3 m/s to spare. dt unchanged where that is not within the step, and never cut
+    below a tenth of itself (a step that ends short of the crossing is followed by one that
+    reaches it)."""
+    lo0 = min(v - 2e-3, vt - 2e-6)
+    lo1 = min(v1 - 2e-3, vt - 2e-6)
+    if e0 <= lo0 or e1 > lo1:
         return dt
-    # just past the crossing, where the latches' 1e-3 m/s margin is passed
-    s_x = s0 + min((e0 - v + 2e-3) / (e0 - e1), 1.0) * (s1 - s0)
-    return min(dt, max((s_x - s0) / v, 0.1 * dt))
+    # the envelope meets the speed's line and the target's: bound once below both
+    x = 0.0
+    if (e0 - e1) - (v - v1) > 0.0:
+        x = (e0 - v + 2e-3) / ((e0 - e1) - (v - v1))
+    if e0 > e1:
+        x = max(x, (e0 - vt + 2e-6) / (e0 - e1))
+    x = min(max(x, 0.0), 1.0)
+    return min(dt, max(x * dt, 0.1 * dt))
 
 
 @inline
@@ -123,15 +134,77 @@ def arrive_at_stop(road, st, sv):
 
 
 @inline
-def step_length(p, dtab, st):
+def step_length(p, tb, st, sv):
     """The step's length [s]: dt_max, or the time ds_max takes at the current speed (at rest,
-    what the launch acceleration needs for ds_max)."""
+    what the launch acceleration needs for ds_max). With adaptive steps, at most
+    ``dt_launch_max_s`` from rest until the clutch locks, and a longer one where nothing
+    changes (:func:`cruise_length`)."""
+    dtab = tb.driver
     v = st.vehicle.speed_mps
-    if v > 0.0:
-        return min(p.sim.dt_max_s, p.sim.ds_max_m / v)
-    return min(p.sim.dt_max_s, math.sqrt(2.0 * p.sim.ds_max_m
-                                         / max(interp1(0.0, dtab.accel_speed_mps,
-                                                       dtab.accel_max_mps2), 0.1)))
+    if v <= 0.0:
+        dt = min(p.sim.dt_max_s, math.sqrt(2.0 * p.sim.ds_max_m
+                                           / max(interp1(0.0, dtab.accel_speed_mps,
+                                                         dtab.accel_max_mps2), 0.1)))
+    else:
+        dt = min(p.sim.dt_max_s, p.sim.ds_max_m / v)
+    if p.sim.adaptive > 0:
+        if v <= 0.0 or st.gearbox.clutch == 1:
+            # a launch: the clutch slips, the engine runs up, the clutch locks
+            dt = min(dt, p.sim.dt_launch_max_s)
+        elif v > 0.0:
+            dt = max(dt, cruise_length(p, tb, st, sv))
+    return dt
+
+
+@inline
+def cruise_length(p, tb, st, sv):
+    """The long step [s] of a stretch where nothing changes, or 0 where something may.
+
+    Nothing changes (judged at the state and the last step's record, which ``sv`` still
+    holds): the clutch closed, no shift under way, neither the engine's full load, an
+    axle's adhesion nor the e-axle's force range reached in the last step nor the motor's
+    derating within this one, and either a steady cruise (the driver in
+    speed control, the speed within ``cruise_speed_tol_mps`` of the target and the last
+    acceleration within ``cruise_accel_tol_mps2``) or look-ahead coasting. Such a step lasts
+    up to ``dt_cruise_max_s`` or ``ds_cruise_max_m`` and ends, at the speed held, at the
+    next sample whose target differs; coasting also ends where its latch does (its binding
+    point, or its speed reached at the last step's deceleration). Crossing an envelope and
+    landing on a stop or on the end of the road cut it as they cut any step
+    (:func:`demand`); the grade is the mean over the step (:func:`road.step_grade`).
+    """
+    v = st.vehicle.speed_mps
+    g = st.gearbox
+    d = st.driver
+    if g.clutch != 2 or g.shift_left_s > 0.0 or sv.in_shift or sv.limited != 0 \
+            or sv.traction_limited != 0 or d.braking or v < 1.0:
+        return 0.0
+    f3 = sv.trailer_force_n
+    if f3 != 0.0 and (f3 >= sv.f3_max_n - 1.0 or f3 <= sv.f3_min_n + 1.0):
+        return 0.0                   # the e-axle at a limit (motor, battery or adhesion)
+    a_prev = st.vehicle.accel_prev_mps2
+    coasting = d.latched and sv.mode == MODE_COAST
+    if not coasting and not (sv.mode == MODE_DRIVE and not d.latched
+                             and abs(v - sv.target_mps) <= p.sim.cruise_speed_tol_mps
+                             and abs(a_prev) <= p.sim.cruise_accel_tol_mps2):
+        return 0.0
+    ds = min(v * p.sim.dt_cruise_max_s, p.sim.ds_cruise_max_m)
+    if not eaxle.envelope_holds(p, tb, st, v, ds / v):
+        return 0.0                   # the motor would derate within the step
+    s = st.vehicle.distance_m
+    sg = tb.road.distance_m
+    vt = tb.road.target_mps
+    i = sv.seg
+    j = i + 1
+    while j < sg.size and sg[j] < s + ds:
+        if vt[j] != vt[i]:
+            ds = sg[j] - s
+            break
+        j += 1
+    if coasting:
+        ds = min(ds, d.latch_s_m - s)
+        if a_prev < 0.0:
+            ds = min(ds, v * (v - d.latch_v_mps) / -a_prev)
+    return max(ds, 0.0) / v
 
 
 @inline
@@ -175,17 +248,30 @@ def demand(p, dtab, road, st, sv):
     elif d.braking and (e_b >= vt - 1e-6 or v <= 0.0):
         d.braking = False
     want_brake = d.braking
+    # a long step (adaptive steps) lasts only while the driver goes on as in the last step:
+    # where it starts to brake, to coast or to drive, the step is of the usual length
+    if v > 0.0 and (dt > p.sim.dt_max_s or v * dt > p.sim.ds_max_m * (1.0 + 1e-9)):
+        mode_now = MODE_DRIVE
+        if want_brake:
+            mode_now = MODE_BRAKE
+        elif d.latched and v > d.latch_v_mps + 1e-3:
+            mode_now = MODE_COAST
+        if mode_now != sv.mode:
+            dt = min(p.sim.dt_max_s, p.sim.ds_max_m / v)
     # the step ends where the truck would cross an envelope it has not yet crossed, so that
     # coasting or braking starts at the crossing and not up to a step after it (how late
-    # would otherwise grow with the step length)
+    # would otherwise grow with the step length); the speed is taken on at the last step's
+    # acceleration
     if v > 0.0 and not want_brake:
-        s1 = min(s + v * dt, s_end)
+        a_on = st.vehicle.accel_prev_mps2
+        s1 = min(s + max(v + 0.5 * a_on * dt, 0.0) * dt, s_end)
+        v1 = max(v + a_on * dt, 0.0)
         i1 = seg_index(s1, sg)
-        dt = envelope_cut(v, dt, s, s1, e_b, envelope_at(
+        dt = envelope_cut(v, v1, dt, s, s1, e_b, envelope_at(
             s1, i1, sg, road.brake_envelope_mps, vt_env, stop_g, d0_v, d0_d,
             dp.lookahead_decel_mps2, True, d.stop_done), vt)
         if (not d.latched) and dp.lookahead > 0 and v >= dp.lookahead_min_speed_mps:
-            dt = envelope_cut(v, dt, s, s1, e_c, envelope_at(
+            dt = envelope_cut(v, v1, dt, s, s1, e_c, envelope_at(
                 s1, i1, sg, road.coast_envelope_mps, vt_env, stop_g, d0_v, d0_d,
                 dp.lookahead_decel_mps2, False, d.stop_done), vt)
     v_ref = min(vt, e_b)

@@ -120,6 +120,20 @@ def limits(p, tb, st, sv):
 
 
 @inline
+def envelope_holds(p, tb, st, v, dt):
+    """True where the motor's motoring envelope at speed v [m/s] is the same at the start of
+    a step of dt [s] as at the thermal state it would be read at (:func:`hatsim.physics.
+    emotor.limit_state`): the step does not reach into the derating band."""
+    if p.eaxle.loss_model == 0 or p.eaxle.on == 0:
+        return True
+    x = st.eaxle.thermal
+    omega = v / p.axles.radius3_m * p.eaxle.ratio
+    t_now = torque_limits(tb.motor, omega, x)[0]
+    return torque_limits(tb.motor, omega, limit_state(tb.motor, x, omega, dt))[0] \
+        >= t_now * (1.0 - 1e-9)
+
+
+@inline
 def hold(p, sv, f3):
     """The force the e-axle gives for a requested ``f3`` within its range [N]: a
     regenerating force too weak to cover the motor's no-load losses where the battery cannot

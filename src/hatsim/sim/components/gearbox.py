@@ -379,6 +379,11 @@ def decide(p, tb, st, sv, t_ret_in):
             in_shift = g.shift_left_s > 0.0
             if not in_shift:
                 g.gear = g_new
+            elif sv.stop_ahead < 0 and not st.vehicle.at_end:
+                # the interruption starts with a step of the usual length (a long step
+                # where nothing changed ends here), and its end is in no step but its last
+                # (the driver's landings on a stop or on the road's end keep their steps)
+                sv.dt_s = min(dt, p.sim.dt_max_s, p.sim.ds_max_m / v, g.shift_left_s)
     if g.clutch == 0 and not in_shift and sv.ref_speed_mps > 0.0 and mode != MODE_BRAKE:
         # launch: choose the gear, close the clutch (slipping)
         if p.gearbox.start_gear > 0:

@@ -22,27 +22,25 @@ def seg_index(s, sg):
 
 
 @inline
-def locate(p, road, st, sv):
-    """Fill the step record with where the truck is: sample, elevation, grade, target.
-
-    The step's grade is the elevation's mean slope over the distance the step is predicted
-    to cover at the current speed (dt_max or ds_max, whichever is shorter), or the sample's
-    grade at rest and at the end of the road.
-    """
+def locate(road, st, sv):
+    """Fill the step record with where the truck is: sample, elevation, target, and the
+    sample's grade (:func:`step_grade` then takes the grade over the step ahead)."""
     s = st.vehicle.distance_m
-    v = st.vehicle.speed_mps
-    sg = road.distance_m
-    zg = road.elevation_m
-    s_end = sg[sg.size - 1]
-    i = seg_index(s, sg)
-    z = interp1(s, sg, zg)
-    ds_look = max(v, 0.0) * min(p.sim.dt_max_s, p.sim.ds_max_m / max(v, 1e-3))
-    if ds_look > 1e-3 and s + ds_look <= s_end:
-        grade = (interp1(s + ds_look, sg, zg) - z) / ds_look
-    else:
-        grade = road.grade[i]
+    i = seg_index(s, road.distance_m)
     sv.seg = i
-    sv.elevation_m = z
-    sv.grade = grade
-    sv.slope_rad = math.atan(grade)
+    sv.elevation_m = interp1(s, road.distance_m, road.elevation_m)
+    sv.grade = road.grade[i]
+    sv.slope_rad = math.atan(sv.grade)
     sv.target_mps = road.target_mps[i]
+
+
+@inline
+def step_grade(road, st, sv, ds_look):
+    """The step's grade: the elevation's mean slope over the ``ds_look`` [m] the step is
+    predicted to cover at the current speed (the sample's grade is kept for a step that
+    does not move, and at the end of the road)."""
+    s = st.vehicle.distance_m
+    sg = road.distance_m
+    if ds_look > 1e-3 and s + ds_look <= sg[sg.size - 1]:
+        sv.grade = (interp1(s + ds_look, sg, road.elevation_m) - sv.elevation_m) / ds_look
+        sv.slope_rad = math.atan(sv.grade)
