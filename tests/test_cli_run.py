@@ -205,7 +205,7 @@ def test_run_output_interval(tmp_path, capsys):
     k = json.loads(capsys.readouterr().out)
     df = pd.read_csv(tmp_path / "timeseries.csv")
     assert abs(len(df) - k["trip_time_s"] / 5.0) <= 2
-    assert df["dt_s"].max() <= 5.0 + 0.5
+    assert df["dt_s"].max() <= 5.0 + 2.0      # the interval, and at most one step (2 s) more
     assert (df["fuel_rate_g_per_s"] * df["dt_s"]).sum() == pytest.approx(k["fuel_g"],
                                                                          rel=1e-6)
     assert df["time_s"].iloc[-1] == pytest.approx(k["trip_time_s"], rel=1e-6)

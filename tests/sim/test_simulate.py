@@ -55,7 +55,7 @@ def test_steady_state_matches_quasistatic_within_1pct(paper_run):
     steady = (np.abs(df["speed_mps"] - 80 / 3.6) < 0.01) & (df["distance_m"] > 3000)
     big = np.abs(p_qs) > 0.1 * np.max(np.abs(p_qs))      # away from the transitions
     sel = steady & big
-    assert sel.sum() > 1000
+    assert df["dt_s"][sel].sum() > 90.0       # seconds of it (long steps with adaptive steps)
     rel = np.abs(df["em_power_w"][sel] - p_qs[sel]) / np.abs(p_qs[sel])
     assert rel.max() < 0.01
     assert df["em_power_w"][steady].max() / 1e3 == pytest.approx(qs.kpis["peak_em_power_kw"],

@@ -73,7 +73,7 @@ def test_ecms_finds_the_least_equivalent_consumption(vecto_dir):
     assert res.kpis["completed"]
     n = int(strat.rows[0, -1])
     j_f, j_scan = strat.rows[1:n + 1, 0], strat.rows[1:n + 1, 1]
-    assert n > 5000
+    assert n > 2500                  # decisions scanned (about 3,000 with adaptive steps)
     penalty = 100.0        # g/s: J beyond the engine's full load is 1e3 g/s per N m lacking
     # never a force the engine cannot follow where the scan finds one it can (the search
     # over the whole range did, 32 times on this cycle, at starts and on climbs)

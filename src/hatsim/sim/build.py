@@ -442,9 +442,10 @@ def _engine_driveline_cached(engine_json: str, driveline_json: str, options_json
     return (*blocks, fuel_tables(eng))
 
 
-CRUISE_SPEED_TOL_MPS = 0.05
+CRUISE_SPEED_TOL_MPS = 0.02
 """A step may be long (``SimOptions.adaptive_steps``) when the speed is within this of the
-target [m/s] (0.18 km/h: a cruise the speed controller holds) ..."""
+target at its start and, at the speed controller's command, at its end [m/s] (0.07 km/h: a
+cruise the controller holds) ..."""
 CRUISE_ACCEL_TOL_MPS2 = 0.02
 """... and the last step's acceleration within this [m/s^2] (0.02 m/s^2 changes the speed
 by 0.04 m/s over a 2 s step)."""

@@ -113,24 +113,29 @@ def envelope_cut(v, v1, dt, s0, s1, e0, e1, vt):
     return min(dt, max(x * dt, 0.1 * dt))
 
 
+STOP_REACHED_M = 0.01
+"""A truck at rest this close short of a stop [m] is at it (on a steep climb a landing's
+deceleration can end a few millimetres short, and the truck would creep on to it)."""
+
+
 @inline
 def arrive_at_stop(road, st, sv):
-    """At a stop sample, at rest: start standing there for its time (a landing that ends a
-    round-off short of the stop's sample counts as there)."""
+    """At a stop sample, at rest: start standing there for its time (a truck at rest up to
+    ``STOP_REACHED_M`` short of the stop's sample is moved onto it; one that came to rest
+    beyond stays where it is)."""
     i = sv.seg
     sg = road.distance_m
     d = st.driver
     s = st.vehicle.distance_m
-    if i + 1 < sg.size and s >= sg[i + 1] - 1e-6 and road.stop_s[i + 1] > 0:
+    if i + 1 < sg.size and s >= sg[i + 1] - STOP_REACHED_M and road.stop_s[i + 1] > 0:
         i = i + 1
-    if road.stop_s[i] > 0 and i > d.stop_done and s >= sg[i] - 1e-6 \
+    if road.stop_s[i] > 0 and i > d.stop_done and s >= sg[i] - STOP_REACHED_M \
             and st.vehicle.speed_mps < 0.05:
         d.stand_left_s = road.stop_s[i]
         d.stop_done = i
         st.vehicle.speed_mps = 0.0
-        if s - sg[i] < 1e-3:
-            st.vehicle.distance_m = sg[i]  # round-off only: a truck that came to rest
-            #                                beyond stays there
+        if s < sg[i]:
+            st.vehicle.distance_m = sg[i]
 
 
 @inline
@@ -164,8 +169,9 @@ def cruise_length(p, tb, st, sv):
     holds): the clutch closed, no shift under way, neither the engine's full load, an
     axle's adhesion nor the e-axle's force range reached in the last step nor the motor's
     derating within this one, and either a steady cruise (the driver in
-    speed control, the speed within ``cruise_speed_tol_mps`` of the target and the last
-    acceleration within ``cruise_accel_tol_mps2``) or look-ahead coasting. Such a step lasts
+    speed control, the speed within ``cruise_speed_tol_mps`` of the target at the step's
+    start and at its end at the controller's command, the last acceleration within
+    ``cruise_accel_tol_mps2``) or look-ahead coasting. Such a step lasts
     up to ``dt_cruise_max_s`` or ``ds_cruise_max_m`` and ends, at the speed held, at the
     next sample whose target differs; coasting also ends where its latch does (its binding
     point, or its speed reached at the last step's deceleration). Crossing an envelope and
@@ -183,11 +189,17 @@ def cruise_length(p, tb, st, sv):
         return 0.0                   # the e-axle at a limit (motor, battery or adhesion)
     a_prev = st.vehicle.accel_prev_mps2
     coasting = d.latched and sv.mode == MODE_COAST
-    if not coasting and not (sv.mode == MODE_DRIVE and not d.latched
-                             and abs(v - sv.target_mps) <= p.sim.cruise_speed_tol_mps
-                             and abs(a_prev) <= p.sim.cruise_accel_tol_mps2):
-        return 0.0
     ds = min(v * p.sim.dt_cruise_max_s, p.sim.ds_cruise_max_m)
+    if not coasting:
+        # a cruise: the speed controller's command over the long step (its P gain acting
+        # at most as 1 / dt, as in demand) ends it within the tolerance of the target too
+        err = sv.target_mps - v
+        a_long = min(p.driver.kp_per_s, v / ds) * err + p.driver.ki_per_s2 * d.integral_m
+        if not (sv.mode == MODE_DRIVE and not d.latched
+                and abs(err) <= p.sim.cruise_speed_tol_mps
+                and abs(a_prev) <= p.sim.cruise_accel_tol_mps2
+                and abs(a_long * ds / v - err) <= p.sim.cruise_speed_tol_mps):
+            return 0.0
     if not eaxle.envelope_holds(p, tb, st, v, ds / v):
         return 0.0                   # the motor would derate within the step
     s = st.vehicle.distance_m
