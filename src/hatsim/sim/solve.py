@@ -149,12 +149,8 @@ def solve(p, tb, st, sv, t_ret_in):
         # reaches the engine's speed
         slipping = w_gb0 < p.gearbox.clutch_slip_speed_radps and w_gb0 < w_e
         g.clutch = 1 if slipping else 2
-        if not slipping and g.launch == 1:
-            # a launch ends where the clutch has locked; its gear was engaged for it, so the
-            # shift rules give it the minimum time between shifts before they change it
-            # (a gearbox would not drop a gear at the moment it has just taken up the drive)
-            g.launch = 0
-            g.last_shift_s = st.vehicle.time_s
+        if not slipping:
+            g.launch = 0                  # a launch ends where the clutch has locked
         # engine limits at the step's mean engine speed (where its torque is reported),
         # minus aux and flywheel: I k a / (1 - e) as the truck accelerates (k: kr,
         # V_t = V/(1 - e)), the catch-up where the clutch has just locked (t_sync) and the
