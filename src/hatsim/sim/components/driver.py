@@ -151,14 +151,21 @@ def step_length(p, tb, st, sv):
                                            / max(interp1(0.0, dtab.accel_speed_mps,
                                                          dtab.accel_max_mps2), 0.1)))
     else:
-        dt = min(p.sim.dt_max_s, p.sim.ds_max_m / v)
+        dt = usual_step(p, v)
     if p.sim.adaptive > 0:
         if v <= 0.0 or st.gearbox.clutch == 1:
             # a launch: the clutch slips, the engine runs up, the clutch locks
             dt = min(dt, p.sim.dt_launch_max_s)
-        elif v > 0.0:
+        else:
             dt = max(dt, cruise_length(p, tb, st, sv))
     return dt
+
+
+@inline
+def usual_step(p, v):
+    """The step's length at speed v > 0 [s] where nothing calls for another:
+    min(dt_max, ds_max / v)."""
+    return min(p.sim.dt_max_s, p.sim.ds_max_m / v)
 
 
 @inline
@@ -260,16 +267,14 @@ def demand(p, dtab, road, st, sv):
     elif d.braking and (e_b >= vt - 1e-6 or v <= 0.0):
         d.braking = False
     want_brake = d.braking
+    if want_brake:
+        mode = MODE_BRAKE
+    elif d.latched and v > d.latch_v_mps + 1e-3:
+        mode = MODE_COAST       # look-ahead coasting
     # a long step (adaptive steps) lasts only while the driver goes on as in the last step:
     # where it starts to brake, to coast or to drive, the step is of the usual length
-    if v > 0.0 and (dt > p.sim.dt_max_s or v * dt > p.sim.ds_max_m * (1.0 + 1e-9)):
-        mode_now = MODE_DRIVE
-        if want_brake:
-            mode_now = MODE_BRAKE
-        elif d.latched and v > d.latch_v_mps + 1e-3:
-            mode_now = MODE_COAST
-        if mode_now != sv.mode:
-            dt = min(p.sim.dt_max_s, p.sim.ds_max_m / v)
+    if v > 0.0 and mode != sv.mode:
+        dt = min(dt, usual_step(p, v))
     # the step ends where the truck would cross an envelope it has not yet crossed, so that
     # coasting or braking starts at the crossing and not up to a step after it (how late
     # would otherwise grow with the step length); the speed is taken on at the last step's
@@ -292,8 +297,7 @@ def demand(p, dtab, road, st, sv):
     overspeed_ok = sv.grade < 0.0 and vt > dp.overspeed_min_speed_mps
     v_upper = min(vt + (dp.overspeed_mps if overspeed_ok else 0.0), max(dp.top_speed_mps, vt))
     # acceleration command
-    if want_brake:
-        mode = MODE_BRAKE
+    if mode == MODE_BRAKE:
         ds_p = max(v * dt, 1e-3)
         e_next = envelope_at(min(s + ds_p, s_end), seg_index(min(s + ds_p, s_end), sg),
                              sg, road.brake_envelope_mps, vt_env, stop_g, d0_v, d0_d,
@@ -301,9 +305,8 @@ def demand(p, dtab, road, st, sv):
         a_cmd = (e_next * e_next - v * v) / (2.0 * ds_p)
         a_cmd = min(max(a_cmd, 3.0 * a_lo), 0.0)
         d.integral_m = 0.0
-    elif d.latched and v > d.latch_v_mps + 1e-3:
+    elif mode == MODE_COAST:
         # look-ahead coasting: engine on its drag curve, deceleration at most lac_dec
-        mode = MODE_COAST
         a_cmd = -dp.lookahead_decel_mps2
         d.integral_m = 0.0
     else:

@@ -21,7 +21,7 @@ from numba import njit
 
 from hatsim.sim.compiled import bilinear, curve_torque, inline, interp1, inverse_torque
 from hatsim.sim.components.brakes import RET_NONE, retarder_step
-from hatsim.sim.components.driver import MODE_BRAKE, MODE_DRIVE
+from hatsim.sim.components.driver import MODE_BRAKE, MODE_DRIVE, usual_step
 from hatsim.physics.loads import wheel_tangential_speed
 
 
@@ -383,7 +383,7 @@ def decide(p, tb, st, sv, t_ret_in):
                 # the interruption starts with a step of the usual length (a long step
                 # where nothing changed ends here), and its end is in no step but its last
                 # (the driver's landings on a stop or on the road's end keep their steps)
-                sv.dt_s = min(dt, p.sim.dt_max_s, p.sim.ds_max_m / v, g.shift_left_s)
+                sv.dt_s = min(dt, usual_step(p, v), g.shift_left_s)
     if g.clutch == 0 and not in_shift and sv.ref_speed_mps > 0.0 and mode != MODE_BRAKE:
         # launch: choose the gear, close the clutch (slipping)
         if p.gearbox.start_gear > 0:
