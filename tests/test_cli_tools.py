@@ -55,6 +55,67 @@ def test_vecto_without_out_imports_no_data_frame_or_plotting_library(vecto_dir):
         assert not mods & {"pandas", "matplotlib", "pyarrow"}, mods
 
 
+def test_the_program_loads_the_compiler_without_scipy_linalg(vecto_dir, tmp_path):
+    """As the program, `hatsim vecto` answers numba's BLAS probe without importing
+    scipy.linalg (cli._compiler_without_blas_probe), and scipy.linalg stays importable
+    afterwards; called with argv in a caller's process, main() leaves numba's probe alone.
+    (The first run fills the table cache, triangulating the fuel map with scipy.spatial,
+    which imports scipy.linalg; the second run reads the cache.)"""
+    import os
+
+    env = dict(os.environ, HATSIM_CACHE_DIR=str(tmp_path / "cache"))
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    cycle = vecto_dir / "cycles" / "Regional_Delivery.vdri"
+    code = ("import atexit, sys\nfrom hatsim.cli import main\n"
+            "def after():\n"
+            "    before = 'scipy.linalg' in sys.modules\n"
+            "    import numba.np.arraymath as am, scipy.linalg.cython_blas\n"
+            "    print(before, am._HAVE_BLAS, flush=True)\n"
+            "atexit.register(after)\n"
+            "sys.argv = ['hatsim'] + sys.argv[1:]\nmain()")
+    for _ in range(2):
+        p = subprocess.run([sys.executable, "-c", code, "vecto", str(job), "--cycle",
+                            str(cycle)], capture_output=True, text=True, timeout=900, env=env)
+        assert p.returncode == 0, p.stderr
+    assert p.stdout.splitlines()[-1] == "False False"
+    code_argv = ("import sys\nfrom hatsim.cli import main\ntry:\n    main(%r)\n"
+                 "except SystemExit:\n    pass\nimport numba.np.arraymath as am\n"
+                 "print(am._HAVE_BLAS)" % (["vecto", str(job), "--cycle", str(cycle)],))
+    p = subprocess.run([sys.executable, "-c", code_argv], capture_output=True, text=True,
+                       timeout=900, check=True)
+    assert p.stdout.splitlines()[-1] == "True"
+
+
+def test_no_compiled_kernel_needs_blas():
+    """The kernels call none of the functions numba compiles through BLAS, so the program
+    may load numba without its BLAS probe (cli._compiler_without_blas_probe): a kernel
+    that did would fail to compile in `hatsim` on a cold cache."""
+    import importlib
+    import inspect
+    import pkgutil
+    import re
+
+    from numba.core.registry import CPUDispatcher
+
+    import hatsim
+
+    blas = re.compile(r"\bnp\.(dot|vdot|inner|matmul|linalg|kron|tensordot|einsum)\b"
+                      r"|[\w)\]]\s*@\s*[\w(]")
+    kernels = []
+    for info in pkgutil.walk_packages(hatsim.__path__, "hatsim."):
+        if info.name.startswith("hatsim.report") or info.name == "hatsim.cli":
+            continue
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == info.name:
+                src = "\n".join(line.split("#")[0]
+                                for line in inspect.getsource(obj.py_func).splitlines()
+                                if not line.lstrip().startswith("@"))
+                kernels.append(name)
+                assert not blas.search(src), (info.name, name, blas.search(src).group(0))
+    assert len(kernels) > 20, kernels          # the walk found the kernels
+
+
 def test_vecto_refuses_a_bad_cycle_before_loading_the_simulator(vecto_dir, tmp_path):
     cycle = tmp_path / "Regional_Delivery.vdri"
     cycle.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,5x0,0,0\n20,0,0,2\n")

@@ -25,6 +25,34 @@ def _root() -> None:
     """hatsim: hybrid articulated heavy-truck simulator."""
 
 
+_AS_PROGRAM = False
+"""True when :func:`main` runs as the program (the ``hatsim`` script): the process is the
+command's alone."""
+
+
+def _compiler_without_blas_probe() -> None:
+    """Load numba's array registries without their BLAS probe, when the process is the
+    command's alone (:data:`_AS_PROGRAM`).
+
+    On the first compilation or cache load in a process, numba imports ``numba.np.arraymath``,
+    which imports ``scipy.linalg`` (0.15-0.2 s, most of the 1 s that ``hatsim vecto`` may
+    take on a 100 km cycle) only to learn whether ``np.dot`` and ``np.linalg`` can be
+    compiled. hatsim's kernels use neither (``tests/test_cli_tools.py`` holds it), so the
+    probe is answered "no" here: ``scipy.linalg.cython_blas`` is hidden for the one import
+    of ``numba.np.arraymath`` and is importable as usual afterwards. Called with ``argv``
+    (in a caller's process, whose own numba code may need BLAS), :func:`main` leaves
+    numba as it is.
+    """
+    if not _AS_PROGRAM or "numba.np.arraymath" in sys.modules \
+            or "scipy.linalg.cython_blas" in sys.modules:
+        return
+    sys.modules["scipy.linalg.cython_blas"] = None        # import raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        del sys.modules["scipy.linalg.cython_blas"]
+
+
 def _fail(exc: Exception) -> None:
     typer.echo(f"hatsim: error: {exc}", err=True)
     raise typer.Exit(code=2)
@@ -150,6 +178,7 @@ def run(
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
+        _compiler_without_blas_probe()
         from hatsim.io.export import (TIMESERIES_FORMATS, atomic_output, dumps,
                                       simulate_to_files, write_files)
         from hatsim.io.scenario import load_scenario
@@ -212,6 +241,7 @@ def compare(
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
+        _compiler_without_blas_probe()
         from hatsim.compare import compare as run_compare
         from hatsim.compare import text_table
         from hatsim.io.export import dumps, write_atomically
@@ -298,6 +328,7 @@ def vecto(
         _fail(HatsimInputError("give --loading or --loading-kg, not both"))
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the job and the cycle")
+        _compiler_without_blas_probe()
         from hatsim.io.export import dumps, write_atomically
         from hatsim.vecto_run import load_vecto, simulate_vecto
 
@@ -556,6 +587,8 @@ def main(argv: Optional[list[str]] = None) -> None:
     As the program (``argv`` None: the ``hatsim`` script, ``python -m hatsim.cli``) it
     ends the process at once when the command is done (:func:`_exit_at_once`); called with
     ``argv`` it raises ``SystemExit`` as ``sys.exit`` does."""
+    global _AS_PROGRAM
+    _AS_PROGRAM = argv is None
     try:
         _main(argv)
     except SystemExit as exc:
