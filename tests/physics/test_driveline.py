@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -293,3 +294,30 @@ def test_speeds_beyond_the_map_hold_its_losses(vecto_driveline):
     # 2100 rpm is not a node here (62.5 rpm steps): the last cell blends in the held value
     at_edge = [dl.bilinear(w, tg, tab, 2100 * RPM, t) for t in ts]
     np.testing.assert_allclose(at_edge, want, atol=0.1)
+
+
+_cell_left = numba.njit(cache=True)(dl.cell_left)
+
+
+@settings(max_examples=300, deadline=None)
+@given(n=st.integers(2, 60), uneven=st.booleans(), seed=st.integers(0, 2**31 - 1),
+       where=st.sampled_from(["node", "inside", "outside", "random"]))
+def test_cell_left_is_the_binary_searchs_cell(n, uneven, seed, where):
+    """The guessed-then-checked cell is np.searchsorted's, clamped, on even and uneven
+    grids, at the nodes themselves, between them and beyond the grid."""
+    rng = np.random.default_rng(seed)
+    grid = (np.cumsum(rng.uniform(0.1, 3.0, n)) if uneven
+            else np.linspace(-rng.uniform(1, 500), rng.uniform(1, 500), n))
+    if where == "node":
+        xs = grid.copy()
+    elif where == "inside":
+        xs = rng.uniform(grid[0], grid[-1], 50)
+    elif where == "outside":
+        xs = np.r_[grid[0] - rng.uniform(0, 10, 5), grid[-1] + rng.uniform(0, 10, 5)]
+    else:
+        xs = np.r_[rng.normal(grid.mean(), grid.std() + 1, 50), np.nextafter(grid, np.inf),
+                   np.nextafter(grid, -np.inf)]
+    for x in xs:
+        want = min(max(int(np.searchsorted(grid, x)) - 1, 0), n - 2)
+        assert _cell_left(grid, float(x)) == want, (grid, x)
+    assert _cell_left(grid, np.nan) == n - 2            # NaN: the search's last cell

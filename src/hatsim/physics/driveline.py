@@ -52,6 +52,33 @@ DRAG_FRACTION_DEFAULT = 0.2
 # --------------------------------------------------------------------------------------------
 
 @register_jitable
+def cell_left(grid, x):
+    """``np.searchsorted(grid, x) - 1`` clamped to [0, n - 2]: the cell i with
+    grid[i] < x <= grid[i + 1] on a strictly increasing grid (the first cell for x at or
+    below the grid, the last beyond it). Scalar and numba-compilable.
+
+    The cell is first guessed as if the grid were evenly spaced, and taken if it (or a
+    neighbour) holds x; otherwise the binary search decides. The loss tables' torque and
+    speed grids are evenly spaced (:func:`default_grids`), so their lookups, the most
+    frequent of a step, skip the search's 6-10 dependent comparisons; any grid gets the
+    search's answer.
+    """
+    n = grid.shape[0]
+    f = (x - grid[0]) / (grid[n - 1] - grid[0]) * (n - 1)
+    if f > 0.0 and f < n - 1:               # inside the grid (False for NaN)
+        k = min(int(f), n - 2)
+        if grid[k] < x:
+            if x <= grid[k + 1]:
+                return k
+            if k < n - 2 and x <= grid[k + 2]:
+                return k + 1
+        elif k > 0 and grid[k - 1] < x:
+            return k - 1
+    i = np.searchsorted(grid, x) - 1
+    return min(max(i, 0), n - 2)
+
+
+@register_jitable
 def grid_cell_clamped(grid, x):
     """Cell index i and fraction u in [0, 1] of x on a monotone grid, x clamped to the grid."""
     n = grid.shape[0]
@@ -59,7 +86,7 @@ def grid_cell_clamped(grid, x):
         return 0, 0.0
     if x >= grid[n - 1]:
         return n - 2, 1.0
-    i = np.searchsorted(grid, x) - 1
+    i = cell_left(grid, x)
     return i, (x - grid[i]) / (grid[i + 1] - grid[i])
 
 
@@ -67,12 +94,7 @@ def grid_cell_clamped(grid, x):
 def grid_cell_linear(grid, y):
     """Cell index j and fraction v of y; beyond the grid, the end cell with v < 0 or > 1
     (linear extrapolation)."""
-    n = grid.shape[0]
-    j = np.searchsorted(grid, y) - 1
-    if j < 0:
-        j = 0
-    elif j > n - 2:
-        j = n - 2
+    j = cell_left(grid, y)
     return j, (y - grid[j]) / (grid[j + 1] - grid[j])
 
 
