@@ -143,3 +143,31 @@ def test_limits_hold_whatever_the_parameters(case):
     assert np.all(df["engine_torque_nm"].to_numpy() <= t_full * 1.001 + 2.0)
     v_cap = df["target_speed_mps"].to_numpy() + drv.overspeed_mps
     assert np.all(df["speed_mps"].to_numpy() <= v_cap + 0.02)
+
+
+def test_a_landing_that_slips_its_clutch_stays_within_the_full_load():
+    """A weak engine crawling up 4.7 % shifts 4 -> 2, and the landing slips its clutch
+    (the input below idle). The step starts without tyre slip (the interruption) and ends
+    with that of its 50 kN: judged without it, the lock was missed, the input dragged the
+    engine up and the step's torque was its flywheel's 20 N m (2.5 %) above the full load.
+    Short steps after the shift (adaptive steps: 0.05 s landings, 0.1 s re-engaging) show it."""
+    idle, n_max = 754.0, 1500.0
+    n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
+    truck = preset("generic_40t", driveline=dict(
+        axle_ratio=4.0,
+        gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(16.0, 1.0, N_GEARS)]),
+        engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
+                    full_load=[(n_of(n), t * 0.5) for n, t in GENERIC_FULL_LOAD],
+                    drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
+        trailer=dict(mass_kg=7500.0 + 20120.0, payload_kg=20120.0))
+    drv = Driver(cruise_speed_mps=20 / 3.6, kp_per_s=1.0, ki_per_s2=0.0, overspeed_mps=0.0)
+    df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.046875]), "none", drv,
+                  SimOptions(adaptive_steps=True)).df
+    fl = np.array(truck.engine.full_load, float)
+    w = df["engine_speed_radps"].to_numpy()
+    t_full = curve_torque(w, fl[:, 0] * np.pi / 30, fl[:, 1])
+    slipping = (df["clutch"] == 1).to_numpy() & (df["speed_mps"] > 0.3).to_numpy()
+    landings = slipping & (df["clutch"].shift(1) == 0).to_numpy() & (df["gear"] == 2).to_numpy()
+    assert landings.sum() >= 3                        # the case is there
+    over = df["engine_torque_nm"].to_numpy() - (t_full * 1.001 + 2.0)
+    assert over[slipping].max() <= 0.0, over[slipping].max()

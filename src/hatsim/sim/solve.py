@@ -179,6 +179,11 @@ def solve(p, tb, st, sv, t_ret_in):
         # step is solved again so (the engine's flywheel gives nothing then: it does not
         # slow down to the input's speed)
         lock_ok = True
+        # the drive tyres' slip at the step's end at the commanded force: the input's speed
+        # there is the wheels' tangential speed, which the slip raises (after a shift's
+        # interruption the step starts without slip and ends with that of its force)
+        e_cmd = bounded_slip(min(max(f2_req, -f2_adh), f2_adh), n2,
+                             p.axles.slip_stiffness2) if slip_on else e2
         for _attempt in range(2):
             # a slipping clutch locks within the step if the input reaches the engine's speed at
             # the commanded acceleration; the engine then follows the input as with a closed
@@ -186,7 +191,7 @@ def solve(p, tb, st, sv, t_ret_in):
             # limited acceleration not get there, the clutch keeps slipping (the engine ends at
             # its own speed)
             lock = lock_ok and slipping and (
-                wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e2) * kr >= w_e)
+                wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e_cmd) * kr >= w_e)
             slip_c = 0.0
             t_sync = 0.0
             k_fly = 0.0
