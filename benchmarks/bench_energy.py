@@ -9,6 +9,11 @@ speed limits and a stop every 10 km.
 ``ecms_time_ratio``: a whole ``simulate()`` of the ``eu-40t-etrailer`` preset with ``ecms``
 over the same with ``rules``, on VECTO's Regional Delivery (the synthetic road where that is
 absent), default options, best of 7 each.
+
+``ecms_decision_ns``: ECMS's decision alone, as the loop calls it (through its function
+pointer) for one driving step at 80 km/h in top gear taken from that run, its demand varied
+from call to call; best of 5 runs of 200,000 calls, with ``rules_decision_ns`` the same for
+``rules`` and ``harness_ns`` the calling loop's own cost (subtracted from both).
 """
 
 from __future__ import annotations
@@ -99,6 +104,71 @@ def bench_ecms(truck, route, driver, options) -> None:
                       "rules_seconds": round(t_rules, 4), "route": route.name}))
 
 
+def _decision_harness():
+    import numba
+
+    @numba.njit
+    def calls(decide, step, state, params, fbuf, ibuf, index, sdata, mem, plan, n, call):
+        sv = step[0]
+        st = state[0]
+        p = params[0]
+        acc = 0.0
+        base = sv.demand_force_n
+        for i in range(n):
+            sv.demand_force_n = base + 3000.0 * ((i * 0.618034) % 1.0)
+            if call:
+                acc += decide(sv, st, p, fbuf, ibuf, index, sdata, mem, plan)
+            else:
+                acc += sv.demand_force_n
+        return acc
+
+    return calls
+
+
+def bench_decisions(truck, route, driver, options, energy) -> None:
+    from hatsim.sim import layout
+    from hatsim.sim.build import loop_inputs
+    from hatsim.sim.components.driver import MODE_DRIVE
+    from hatsim.sim.loop import compiled_loop
+
+    calls = _decision_harness()
+    n_calls = 200_000
+    ns = {}
+    for strat in (Rules(), ECMS()):
+        li = loop_inputs(truck, route, driver, options, strat)
+        soc0, soc_t = soc_plan(truck, energy)
+        ctx = SetupContext(truck, route, driver, options, li.params[0], li.tables, energy,
+                           soc0, soc_t)
+        sdata, mem, plan = strat.setup(ctx).arrays()
+        state, step = layout.new_state(), layout.new_step()
+        out = np.zeros(200_000, layout.OUTPUT_DTYPE)
+        decide = type(strat).decide
+        n = compiled_loop()(li.params, li.fbuf, li.ibuf, li.index, out, state, step, decide,
+                            sdata, mem, plan)
+        rec = out[:n]
+        cruise = np.flatnonzero((np.abs(rec["speed_mps"] - 80 / 3.6) < 0.3)
+                                & (rec["driver_mode"] == MODE_DRIVE))
+        k = int(cruise[cruise.size // 2])
+        sv = step[0]
+        sv["mode"] = MODE_DRIVE
+        sv["speed_mid_mps"] = rec["speed_mps"][k]
+        sv["demand_force_n"] = rec["tractor_force_n"][k] + rec["trailer_force_n"][k]
+        sv["f3_min_n"], sv["f3_max_n"] = -15_000.0, 15_000.0
+        sv["accel_cmd_mps2"] = 0.0
+        state[0]["gearbox"]["gear"] = int(rec["gear"][k]) - 1
+        state[0]["battery"]["soc"] = float(rec["soc"][k])
+        args = (step, state, li.params, li.fbuf, li.ibuf, li.index, sdata, mem, plan)
+        t = {}
+        for call in (False, True):
+            calls(decide, *args, 10, call)
+            t[call] = best(lambda: calls(decide, *args, n_calls, call), 5) / n_calls * 1e9
+        ns[strat.name] = (t[True] - t[False], t[False])
+    print(json.dumps({"name": "ecms_decision_ns", "value": round(ns["ecms"][0], 1), "unit": "ns",
+                      "rules_decision_ns": round(ns["rules"][0], 1),
+                      "harness_ns": round(ns["ecms"][1], 1), "calls": n_calls,
+                      "route": route.name}))
+
+
 def main() -> None:
     truck = preset("eu-40t-etrailer")
     options = SimOptions()
@@ -113,6 +183,7 @@ def main() -> None:
     else:
         route = synthetic_road(26_000.0)
     bench_ecms(truck, route, Driver(cruise_speed_mps=80 / 3.6), options)
+    bench_decisions(truck, route, Driver(cruise_speed_mps=80 / 3.6), options, energy)
 
 
 if __name__ == "__main__":

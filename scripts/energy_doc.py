@@ -21,7 +21,7 @@ from hatsim.compare import DEFAULT_STRATEGIES, compare
 from hatsim.io.vecto import read_vdri
 from hatsim.params import Driver
 from hatsim.report.figures import _plt, strategies_figure
-from hatsim.strategies import Kingpin, PaperStrategy, Rules
+from hatsim.strategies import ECMS, Kingpin, PaperStrategy, Rules
 from hatsim.vehicle import with_overrides
 
 from docblocks import write_blocks  # scripts/docblocks.py, beside this script
@@ -134,6 +134,18 @@ def plug_in_causal(trucks, rd) -> str:
     return "\n".join(rows)
 
 
+def ecms_candidates(truck, rd, counts=(3, 4, 5, 6, 8, 10, 14, 20, 30)) -> str:
+    """ECMS's corrected fuel on Regional Delivery against the number of candidates of its
+    golden-section search (the default in bold)."""
+    default = ECMS().candidates
+    fuel = {n: simulate(truck, rd, ECMS(candidates=n), DRIVER).kpis["fuel_corrected_l_per_100km"]
+            for n in counts}
+    bold = lambda n, text: f"**{text}**" if n == default else text  # noqa: E731
+    return ("| candidates | " + " | ".join(bold(n, str(n)) for n in counts) + " |\n| "
+            + " | ".join(["---"] * (len(counts) + 1)) + " |\n| corrected fuel | "
+            + " | ".join(bold(n, f"{fuel[n]:.3f}") for n in counts) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", type=Path, default=ROOT.parent / "shared" / "data" / "vecto")
@@ -165,6 +177,7 @@ def main() -> None:
     rows27, pts27 = plug_in_laps(light, rd, light.mass_kg / 1000.0)
     blocks["plugin"] = head + "\n" + rows40 + "\n" + rows27
     blocks["plugin_causal"] = plug_in_causal((truck, light), rd)
+    blocks["ecms_candidates"] = ecms_candidates(truck, rd)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     for pts, ls, label in ((pts40, "-", "40 t"), (pts27, "--", "26.8 t")):
