@@ -48,7 +48,7 @@ def laps(cycle: Path, n: int, folder: Path) -> Path:
     length = float(rows[-1][0])
     out = [header] + [",".join(r) for r in rows]
     for k in range(1, n):
-        out += [",".join([f"{float(r[0]) + k * length:g}", *r[1:]]) for r in rows[1:]]
+        out += [",".join([repr(float(r[0]) + k * length), *r[1:]]) for r in rows[1:]]
     path = folder / cycle.name              # the name gives the mission
     path.write_text("\n".join(out) + "\n")
     return path
@@ -73,7 +73,9 @@ def run_cases(tmp: Path) -> None:
         value = best_of(args, REPEATS[name])
         print(json.dumps({"name": name, "value": round(value, 3), "unit": "s",
                           "repeats": REPEATS[name], "command": "hatsim " + " ".join(
-                              Path(a).name if "/" in a else a for a in args)}))
+                              Path(a).name if "/" in a else a for a in args)
+                          + (" (4 laps)" if name.endswith("100km") else "")}))
+
 
 if __name__ == "__main__":
     main()

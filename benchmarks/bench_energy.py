@@ -106,8 +106,17 @@ def bench_ecms(truck, route, driver, options) -> None:
 
 def _decision_harness():
     import numba
+    from numba import types
 
-    @numba.njit
+    from hatsim.sim.signatures import DECIDE_SIG, DECIDE_T, F8, F8_2D, I8, I8_2D
+
+    rec = [types.Array(t, 1, "C") for t in DECIDE_SIG.args[:3]]
+    sig = types.float64(DECIDE_T, *rec, F8, I8, I8_2D, F8, F8, F8_2D, types.int64,
+                        types.boolean)
+
+    # typed with DECIDE_T, ``decide`` is called through its function pointer, as the loop
+    # calls it, not inlined
+    @numba.njit(sig)
     def calls(decide, step, state, params, fbuf, ibuf, index, sdata, mem, plan, n, call):
         sv = step[0]
         st = state[0]
@@ -148,6 +157,8 @@ def bench_decisions(truck, route, driver, options, energy) -> None:
         rec = out[:n]
         cruise = np.flatnonzero((np.abs(rec["speed_mps"] - 80 / 3.6) < 0.3)
                                 & (rec["driver_mode"] == MODE_DRIVE))
+        if cruise.size == 0:
+            raise SystemExit(f"bench_decisions: no driving step at 80 km/h on {route.name}")
         k = int(cruise[cruise.size // 2])
         sv = step[0]
         sv["mode"] = MODE_DRIVE

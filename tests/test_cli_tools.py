@@ -86,34 +86,22 @@ def test_the_program_loads_the_compiler_without_scipy_linalg(vecto_dir, tmp_path
     assert p.stdout.splitlines()[-1] == "True"
 
 
-def test_no_compiled_kernel_needs_blas():
-    """The kernels call none of the functions numba compiles through BLAS, so the program
-    may load numba without its BLAS probe (cli._compiler_without_blas_probe): a kernel
-    that did would fail to compile in `hatsim` on a cold cache."""
-    import importlib
-    import inspect
-    import pkgutil
+def test_hatsim_calls_no_function_that_numbas_blas_probe_chooses_for():
+    """numba's BLAS probe (numba.np.arraymath) chooses only how np.convolve and
+    np.correlate are compiled; hatsim's sources call neither, so the program may answer it
+    "no" (cli._compiler_without_blas_probe) and every kernel compiles as it would with it."""
     import re
-
-    from numba.core.registry import CPUDispatcher
+    from pathlib import Path
 
     import hatsim
 
-    blas = re.compile(r"\bnp\.(dot|vdot|inner|matmul|linalg|kron|tensordot|einsum)\b"
-                      r"|[\w)\]]\s*@\s*[\w(]")
-    kernels = []
-    for info in pkgutil.walk_packages(hatsim.__path__, "hatsim."):
-        if info.name.startswith("hatsim.report") or info.name == "hatsim.cli":
-            continue
-        mod = importlib.import_module(info.name)
-        for name, obj in vars(mod).items():
-            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == info.name:
-                src = "\n".join(line.split("#")[0]
-                                for line in inspect.getsource(obj.py_func).splitlines()
-                                if not line.lstrip().startswith("@"))
-                kernels.append(name)
-                assert not blas.search(src), (info.name, name, blas.search(src).group(0))
-    assert len(kernels) > 20, kernels          # the walk found the kernels
+    root = Path(hatsim.__file__).parent
+    sources = sorted(root.rglob("*.py"))
+    assert len(sources) > 40, sources                # the walk found the package
+    pattern = re.compile(r"\b(np|numpy)\.(convolve|correlate)\s*\(")
+    for path in sources:
+        text = path.read_text(encoding="utf-8")
+        assert not pattern.search(text), path
 
 
 def test_vecto_refuses_a_bad_cycle_before_loading_the_simulator(vecto_dir, tmp_path):

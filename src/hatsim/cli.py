@@ -35,13 +35,14 @@ def _compiler_without_blas_probe() -> None:
     command's alone (:data:`_AS_PROGRAM`).
 
     On the first compilation or cache load in a process, numba imports ``numba.np.arraymath``,
-    which imports ``scipy.linalg`` (0.15-0.2 s, most of the 1 s that ``hatsim vecto`` may
-    take on a 100 km cycle) only to learn whether ``np.dot`` and ``np.linalg`` can be
-    compiled. hatsim's kernels use neither (``tests/test_cli_tools.py`` holds it), so the
-    probe is answered "no" here: ``scipy.linalg.cython_blas`` is hidden for the one import
-    of ``numba.np.arraymath`` and is importable as usual afterwards. Called with ``argv``
-    (in a caller's process, whose own numba code may need BLAS), :func:`main` leaves
-    numba as it is.
+    which imports ``scipy.linalg`` (0.1-0.15 s of ``hatsim vecto``, whose whole process takes
+    0.7-0.9 s) only to choose, for ``np.convolve`` and ``np.correlate``, between a BLAS
+    inner product and a plain loop (``np.dot`` and ``np.linalg`` check for BLAS themselves
+    when they are compiled). hatsim calls neither (``tests/test_cli_tools.py`` holds it),
+    so the probe is answered "no" here: ``scipy.linalg.cython_blas`` is hidden for the one
+    import of ``numba.np.arraymath`` and is importable as usual afterwards. Called with
+    ``argv`` (in a caller's process, whose own numba code may convolve), :func:`main`
+    leaves numba as it is.
     """
     if not _AS_PROGRAM or "numba.np.arraymath" in sys.modules \
             or "scipy.linalg.cython_blas" in sys.modules:
@@ -595,6 +596,8 @@ def main(argv: Optional[list[str]] = None) -> None:
         if argv is None:
             _exit_at_once(exc.code)
         raise
+    finally:
+        _AS_PROGRAM = False
 
 
 def _main(argv: Optional[list[str]]) -> None:

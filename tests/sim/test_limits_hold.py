@@ -148,9 +148,12 @@ def test_limits_hold_whatever_the_parameters(case):
 def test_a_landing_that_slips_its_clutch_stays_within_the_full_load():
     """A weak engine crawling up 4.7 % shifts 4 -> 2, and the landing slips its clutch
     (the input below idle). The step starts without tyre slip (the interruption) and ends
-    with that of its 50 kN: judged without it, the lock was missed, the input dragged the
-    engine up and the step's torque was its flywheel's 20 N m (2.5 %) above the full load.
-    Short steps after the shift (adaptive steps: 0.05 s landings, 0.1 s re-engaging) show it."""
+    with that of its 50 kN, which brings the input up to the engine's speed: the lock must
+    be judged with that slip, or the input drags the engine up within a step solved as
+    slipping and the flywheel's torque comes on top of the full load (up to 7 % here).
+    Short steps after the shift (adaptive steps: 0.05 s landings, 0.1 s re-engaging) show
+    it. (The lock step after it, clutch closed, is the 0.8 % that docs/simulation.md
+    reports for adaptive steps.)"""
     idle, n_max = 754.0, 1500.0
     n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
     truck = preset("generic_40t", driveline=dict(
