@@ -121,6 +121,21 @@ def test_vecto_refuses_a_bad_cycle_before_loading_the_simulator(vecto_dir, tmp_p
     assert not set(mods.split()) & {"numba", "llvmlite", "scipy", "pandas"}
 
 
+def test_the_program_refuses_a_bad_cycle_without_loading_the_compiler(vecto_dir, tmp_path):
+    """As the program too (where numba's registries are loaded just before simulating,
+    cli._compiler_without_blas_probe), a bad cycle is refused before numba is imported."""
+    cycle = tmp_path / "Regional_Delivery.vdri"
+    cycle.write_text("<s>,<v>,<grad>,<stop>\n0,0,0,2\n10,5x0,0,0\n20,0,0,2\n")
+    code = ("import atexit, sys\nfrom hatsim.cli import main\n"
+            "atexit.register(lambda: print('numba' in sys.modules, flush=True))\n"
+            "sys.argv = ['hatsim'] + sys.argv[1:]\nmain()")
+    p = subprocess.run([sys.executable, "-c", code, "vecto",
+                        str(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"),
+                        "--cycle", str(cycle)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2
+    assert p.stdout.splitlines()[-1] == "False"
+
+
 def test_reading_vecto_files_imports_no_data_frame_library(vecto_dir):
     code = ("import sys\nfrom hatsim.io.vecto import read_cycle, read_vmap\n"
             f"read_cycle({str(vecto_dir / 'cycles' / 'Regional_Delivery.vdri')!r})\n"

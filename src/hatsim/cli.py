@@ -179,7 +179,6 @@ def run(
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
-        _compiler_without_blas_probe()
         from hatsim.io.export import (TIMESERIES_FORMATS, atomic_output, dumps,
                                       simulate_to_files, write_files)
         from hatsim.io.scenario import load_scenario
@@ -191,6 +190,7 @@ def run(
                         else parse_interval(output_interval))
             with atomic_output(out, tuple(TIMESERIES_FORMATS.values()) + ("kpis.json",)) as box:
                 phases.start("simulating, writing the time series")
+                _compiler_without_blas_probe()
                 try:
                     res = simulate_to_files(box.tmp, sc.truck, sc.route, sc.strategy,
                                             sc.driver, sc.options, energy=sc.energy,
@@ -242,7 +242,6 @@ def compare(
 
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the scenario")
-        _compiler_without_blas_probe()
         from hatsim.compare import compare as run_compare
         from hatsim.compare import text_table
         from hatsim.io.export import dumps, write_atomically
@@ -264,6 +263,7 @@ def compare(
                     raise HatsimInputError(f"--strategies: {exc}") from None
             try:
                 phases.start(f"simulating {', '.join(names)}")
+                _compiler_without_blas_probe()
                 c = run_compare(sc.truck, sc.route, built, sc.driver, sc.options,
                                 energy=sc.energy)
             except HatsimInputError as exc:
@@ -329,7 +329,6 @@ def vecto(
         _fail(HatsimInputError("give --loading or --loading-kg, not both"))
     with Phases(2, wanted(quiet)) as phases:
         phases.start("reading the job and the cycle")
-        _compiler_without_blas_probe()
         from hatsim.io.export import dumps, write_atomically
         from hatsim.vecto_run import load_vecto, simulate_vecto
 
@@ -338,6 +337,7 @@ def vecto(
             for note in vjob.notes:
                 typer.echo(f"hatsim: note: {note}", err=True)
             phases.start("simulating")
+            _compiler_without_blas_probe()
             # without --out only the KPIs are printed: no time series, so no pandas to import
             res, k = simulate_vecto(vjob, series=out is not None)
             if out is not None:

@@ -30,7 +30,7 @@ def step_convergence(run: Callable[..., tuple[float, float]], ds_max_m, dt_max_s
 
 
 def regional_delivery_trip(vecto_dir) -> Callable[[float, float], tuple[float, float]]:
-    """``run(ds_max_m, dt_max_s, adaptive_steps=True) -> (FC-Map [g/km], time [s])``: the
+    """``run(ds_max_m, dt_max_s, adaptive_steps=False) -> (FC-Map [g/km], time [s])``: the
     generic VECTO truck on Regional Delivery at reference loading with the ``vecto`` profile
     (``vecto_dir`` holds ``40t_truck/``, ``cycles/`` and ``declaration/``)."""
     from pathlib import Path
@@ -40,7 +40,7 @@ def regional_delivery_trip(vecto_dir) -> Callable[[float, float], tuple[float, f
     job = Path(vecto_dir) / "40t_truck" / "40t_Long_Haul_Truck.vecto"
     cyc = Path(vecto_dir) / "cycles" / "Regional_Delivery.vdri"
 
-    def run(ds, dt, adaptive=True):
+    def run(ds, dt, adaptive=False):
         _, k, _ = run_vecto(job, cyc, "reference", ds_max_m=ds, dt_max_s=dt,
                             adaptive_steps=adaptive)
         return k["fc_map_g_per_km"], k["time_s"]
@@ -49,7 +49,7 @@ def regional_delivery_trip(vecto_dir) -> Callable[[float, float], tuple[float, f
 
 
 def paper_road_trip() -> Callable[[float, float], tuple[float, float]]:
-    """``run(ds_max_m, dt_max_s, adaptive_steps=True) -> (fuel [g/km], time [s])``: the
+    """``run(ds_max_m, dt_max_s, adaptive_steps=False) -> (fuel [g/km], time [s])``: the
     generic 40 t truck (conventional) on the paper's road with hatsim's default driver and
     options."""
     from hatsim.params import SimOptions
@@ -59,7 +59,7 @@ def paper_road_trip() -> Callable[[float, float], tuple[float, float]]:
 
     truck, road = preset("generic_40t"), paper_profile()
 
-    def run(ds, dt, adaptive=True):
+    def run(ds, dt, adaptive=False):
         k = simulate(truck, road, "none", None,
                      SimOptions(ds_max_m=ds, dt_max_s=dt, adaptive_steps=adaptive)).kpis
         return k["fuel_g_per_km"], k["trip_time_s"]

@@ -169,6 +169,16 @@ def usual_step(p, v):
 
 
 @inline
+def pi_command(dp, err, integral_m, inv_dt):
+    """The speed controller's acceleration command [m/s^2] for the speed error ``err``
+    [m/s] and its integral [m], over a step of 1 / ``inv_dt`` [s]. The proportional gain
+    acts over the step: a gain above 1/dt would command more than reaches the target within
+    the step (overshoot; beyond 2/dt the speed oscillates ever wider), so the command is at
+    most the one that lands on the target at its end."""
+    return min(dp.kp_per_s, inv_dt) * err + dp.ki_per_s2 * integral_m
+
+
+@inline
 def cruise_length(p, tb, st, sv):
     """The long step [s] of a stretch where nothing changes, or 0 where something may.
 
@@ -201,7 +211,7 @@ def cruise_length(p, tb, st, sv):
         # a cruise: the speed controller's command over the long step (its P gain acting
         # at most as 1 / dt, as in demand) ends it within the tolerance of the target too
         err = sv.target_mps - v
-        a_long = min(p.driver.kp_per_s, v / ds) * err + p.driver.ki_per_s2 * d.integral_m
+        a_long = pi_command(p.driver, err, d.integral_m, v / ds)
         if not (sv.mode == MODE_DRIVE and not d.latched
                 and abs(err) <= p.sim.cruise_speed_tol_mps
                 and abs(a_prev) <= p.sim.cruise_accel_tol_mps2
@@ -311,11 +321,7 @@ def demand(p, dtab, road, st, sv):
         d.integral_m = 0.0
     else:
         err = v_ref - v
-        # the proportional gain acts over the step: a gain above 1/dt would command more than
-        # reaches the target within the step (overshoot; beyond 2/dt the speed oscillates
-        # ever wider), so the command is at most the one that lands on the target at its end
-        kp = min(dp.kp_per_s, 1.0 / dt)
-        a_cmd = kp * err + dp.ki_per_s2 * d.integral_m
+        a_cmd = pi_command(dp, err, d.integral_m, 1.0 / dt)
         # whatever the gains, the command never takes the speed beyond the most the driver
         # may be above its target, the target plus the overspeed (or the truck's top speed):
         # it ends the step there at most, and brakes back to it from above (the solve brakes
