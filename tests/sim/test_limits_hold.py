@@ -145,15 +145,16 @@ def test_limits_hold_whatever_the_parameters(case):
     assert np.all(df["speed_mps"].to_numpy() <= v_cap + 0.02)
 
 
-def test_a_landing_that_slips_its_clutch_stays_within_the_full_load():
-    """A weak engine crawling up 4.7 % shifts 4 -> 2, and the landing slips its clutch
-    (the input below idle). The step starts without tyre slip (the interruption) and ends
-    with that of its 50 kN, which brings the input up to the engine's speed: the lock must
-    be judged with that slip, or the input drags the engine up within a step solved as
-    slipping and the flywheel's torque comes on top of the full load (up to 7 % here).
-    Short steps after the shift (adaptive steps: 0.05 s landings, 0.1 s re-engaging) show
-    it. (The lock step after it, clutch closed, is the 0.8 % that docs/simulation.md
-    reports for adaptive steps.)"""
+def test_landings_that_slip_their_clutch_and_their_locks_stay_within_the_full_load():
+    """A weak engine (half the generic full load, rising 2.6 N m per rpm above its 754 rpm
+    idle) with a 27.6 t trailer crawls up 5 % shifting among gears 3-6, and its landings
+    after a shift slip the clutch (the input below the slip speed). Such a step starts
+    without tyre slip (the interruption) and ends with that of its force, which brings the
+    input up to the engine's speed: the lock must be judged with that slip, or the input
+    drags the engine up within a step solved as slipping and the flywheel's torque comes on
+    top of the full load (up to 7 %). In the step where the clutch then locks, the wheels'
+    spin-up to their new slip is taken at the speed the step ends with at the limited force
+    (at the commanded one it put the engine 0.8 % over its full load)."""
     idle, n_max = 754.0, 1500.0
     n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
     truck = preset("generic_40t", driveline=dict(
@@ -164,13 +165,14 @@ def test_a_landing_that_slips_its_clutch_stays_within_the_full_load():
                     drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
         trailer=dict(mass_kg=7500.0 + 20120.0, payload_kg=20120.0))
     drv = Driver(cruise_speed_mps=20 / 3.6, kp_per_s=1.0, ki_per_s2=0.0, overspeed_mps=0.0)
-    df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.046875]), "none", drv,
-                  SimOptions(adaptive_steps=True)).df
+    df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.05]), "none", drv, SimOptions()).df
     fl = np.array(truck.engine.full_load, float)
     w = df["engine_speed_radps"].to_numpy()
     t_full = curve_torque(w, fl[:, 0] * np.pi / 30, fl[:, 1])
-    slipping = (df["clutch"] == 1).to_numpy() & (df["speed_mps"] > 0.3).to_numpy()
-    landings = slipping & (df["clutch"].shift(1) == 0).to_numpy() & (df["gear"] == 2).to_numpy()
-    assert landings.sum() >= 3                        # the case is there
+    clutch = df["clutch"].to_numpy()
+    moving = (df["speed_mps"] > 0.3).to_numpy()
+    landings = moving[1:] & (clutch[1:] == 1) & (clutch[:-1] == 0)
+    locks = moving[1:] & (clutch[1:] == 2) & (clutch[:-1] == 1)
+    assert landings.sum() >= 3 and locks.sum() >= 3          # the cases are there
     over = df["engine_torque_nm"].to_numpy() - (t_full * 1.001 + 2.0)
-    assert over[slipping].max() <= 0.0, over[slipping].max()
+    assert over.max() <= 0.0, over.max()

@@ -27,26 +27,30 @@ from hatsim.sim.components.gearbox import tractor_engine_side
 
 @njit(cache=True)
 def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear,
-                       t_ret_out, t_ret_in, slip_c, e0, f_e):
+                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e):
     """Drive-axle force when the engine sits on a torque limit.
 
     Solves g(F) = T_in(F) + I k a(F) + S(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in,
     where T_in(F) is the gearbox input torque for wheel force F (the loss tables) and t_target
     the limit torque less the auxiliaries: the engine's flywheel (I k, k = i_axle i_gear / r)
     takes or gives I k a as the truck accelerates, and S(F) what spinning the wheels up to the
-    slip of F takes (:func:`hatsim.sim.components.axles.slip_spin_up_torque`). ``f_0`` is the
-    demanded force and ``g_0`` its excess over the limit. Secant steps from a lossless first
-    guess; the tables are piecewise linear, so two or three evaluations of T_in suffice.
+    slip of F takes (:func:`hatsim.sim.components.axles.slip_spin_up_torque`) at the speed
+    v + a(F) dt the step ends with (``slip_k`` = I k / dt, zero without tyre slip). ``f_0``
+    is the demanded force and ``g_0`` its excess over the limit. Secant steps from a
+    lossless first guess; the tables are piecewise linear, so two or three evaluations of
+    T_in suffice.
 
     Returns (F, T_in(F), axle input torque at F).
     """
     kk = p.gearbox.axle_ratio * gb.ratios[gear] / p.axles.radius2_m
-    slope = 1.0 / kk + i_k / m_in + slip_c / f_e
+    slope = 1.0 / kk + i_k / m_in + slip_k * max(v + (f_0 + f3 - f_res) / m_in * dt, 0.0) / f_e
     f_a = f_0
     g_a = g_0
     f_b = f_a - g_a / slope
     t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
-    g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in + slip_spin_up_torque(f_b, slip_c, e0, f_e)
+    g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
+           + slip_spin_up_torque(f_b, slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0),
+                                 e0, f_e)
            - t_target)
     for _it in range(6):
         if abs(g_b) < 1e-6:
@@ -60,7 +64,9 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
         f_b = f_new
         t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
         g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
-               + slip_spin_up_torque(f_b, slip_c, e0, f_e) - t_target)
+               + slip_spin_up_torque(f_b, slip_k * max(v + (f_b + f3 - f_res) / m_in * dt,
+                                                       0.0), e0, f_e)
+               - t_target)
     return f_b, t_in, t_ax
 
 
@@ -154,7 +160,8 @@ def solve(p, tb, st, sv, t_ret_in):
         # engine limits at the step's mean engine speed (where its torque is reported),
         # minus aux and flywheel: I k a / (1 - e) as the truck accelerates (k: kr,
         # V_t = V/(1 - e)), the catch-up where the clutch has just locked (t_sync) and the
-        # spin-up to the drive wheels' new slip (inside the solve, a function of the force).
+        # spin-up to the drive wheels' new slip at the speed the step ends with (inside the
+        # solve, a function of the force).
         # The curve is read at the acceleration the step ends up with: the command, or what
         # the limit leaves (re-read until it settles)
         # the engine's maximum speed: its full load ends there, so the step may end at most
@@ -192,18 +199,19 @@ def solve(p, tb, st, sv, t_ret_in):
             # its own speed)
             lock = lock_ok and slipping and (
                 wheel_tangential_speed(max(v + a_cmd * dt, 0.0), e_cmd) * kr >= w_e)
-            slip_c = 0.0
+            slip_k = 0.0
             t_sync = 0.0
             k_fly = 0.0
             if not slipping or lock:
                 k_fly = kr / (1.0 - e2)
                 if slip_on:
-                    slip_c = I_e * kr * max(v + a_cmd * dt, 0.0) / dt
+                    slip_k = I_e * kr / dt
                 t_sync = I_e * (w_gb0 - w_e) / dt
             f2 = f2_req
             t_in = t_in_req
             t_ax_in = t_ax_req
-            t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh), slip_c, e2, f_e)
+            t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh),
+                                             slip_k * max(v + a_cmd * dt, 0.0), e2, f_e)
             at_limit = 0                      # 1: full load, -1: drag
             # first read at the acceleration the truck has had (up to the command): near full
             # load that is what the limit gives, so one solve settles; a step the limit does not
@@ -263,7 +271,7 @@ def solve(p, tb, st, sv, t_ret_in):
                 f2, t_in, t_ax_in = solve_engine_limit(p, gb, f2_req, t_e - t_lim,
                                                        t_lim - t_aux - t_sync, I_e * k_fly,
                                                        m_in, f3, f_res, v_t2, gear, t_ret_out,
-                                                       t_ret_in, slip_c, e2, f_e)
+                                                       t_ret_in, slip_k, v, dt, e2, f_e)
                 if at_limit == -1:
                     break
                 if f2 > f2_req:               # never more than the driver asks for

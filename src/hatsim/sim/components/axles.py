@@ -71,8 +71,8 @@ def resistances(p, aero, st, sv):
 def slip_spin_up_torque(f, slip_c, e0, f_e):
     """Engine torque [N m] that spinning the drive wheels up from slip ``e0`` to the slip of
     force ``f`` [N] takes within the step: slip_c (1/(1 - e(f)) - 1/(1 - e0)), with the
-    linear tyre e(f) = f / f_e (``f_e`` = C N2 [N]) limited to +-0.5 and slip_c = I k v / dt
-    (zero without tyre slip)."""
+    linear tyre e(f) = f / f_e (``f_e`` = C N2 [N]) limited to +-0.5 and slip_c = I k v / dt,
+    v the speed the step ends with at that force (zero without tyre slip)."""
     if slip_c == 0.0:
         return 0.0
     e = min(max(f / f_e, -0.5), 0.5)
