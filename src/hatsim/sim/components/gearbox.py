@@ -393,6 +393,10 @@ def decide(p, tb, st, sv, t_ret_in):
             g.gear = launch_gear(p, gb, en, f_need, t_ret_out, t_ret_in)
         g.clutch = 1
         g.launch = 1
+        # engaging the launch gear is a gear change: the minimum time between shifts counts
+        # from it, so the launch keeps its gear while the clutch closes and the truck pulls
+        # away, whatever the step
+        g.last_shift_s = t
     sv.drive_wheel_speed_mps = v_t2
     sv.tractor_demand_n = f2_req
     sv.accel_est_mps2 = a_est
