@@ -261,6 +261,8 @@ def strategy_by_name(name: str, **params) -> Strategy:
         raise HatsimInputError(f"unknown strategy {name!r}; allowed: "
                                f"{', '.join(sorted(STRATEGIES))}", field="strategy")
     cls = STRATEGIES[name]
+    if not params:
+        return cls()
     allowed = [p.name for p in inspect.signature(cls).parameters.values()
                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
     unknown = sorted(set(params) - set(allowed))
