@@ -8,7 +8,8 @@ speed limits and a stop every 10 km.
 
 ``ecms_time_ratio``: a whole ``simulate()`` of the ``eu-40t-etrailer`` preset with ``ecms``
 over the same with ``rules``, on VECTO's Regional Delivery (the synthetic road where that is
-absent), default options, best of 7 each.
+absent), default options (adaptive steps), best of 7 each; ``fixed_steps_ratio`` the same
+with ``adaptive_steps=False`` (``steps`` and ``fixed_steps``: the ECMS runs' steps).
 
 ``ecms_decision_ns``: ECMS's decision alone, as the loop calls it (through its function
 pointer) for one driving step at 80 km/h in top gear taken from that run, its demand varied
@@ -99,9 +100,18 @@ def bench_dp(truck, route, driver, options, energy) -> None:
 def bench_ecms(truck, route, driver, options) -> None:
     t_rules = best(lambda: simulate(truck, route, Rules(), driver, options), 7)
     t_ecms = best(lambda: simulate(truck, route, ECMS(), driver, options), 7)
+    steps = simulate(truck, route, ECMS(), driver, options).kpis["steps"]
+    # beside it, the same at fixed steps (every step min(dt_max, ds_max / v)): more steps,
+    # each one's decision the same
+    fixed = options.model_copy(update={"adaptive_steps": False})
+    f_rules = best(lambda: simulate(truck, route, Rules(), driver, fixed), 7)
+    f_ecms = best(lambda: simulate(truck, route, ECMS(), driver, fixed), 7)
     print(json.dumps({"name": "ecms_time_ratio", "value": round(t_ecms / t_rules, 3),
                       "unit": "-", "ecms_seconds": round(t_ecms, 4),
-                      "rules_seconds": round(t_rules, 4), "route": route.name}))
+                      "rules_seconds": round(t_rules, 4), "steps": steps,
+                      "fixed_steps_ratio": round(f_ecms / f_rules, 3),
+                      "fixed_steps": simulate(truck, route, ECMS(), driver, fixed).kpis["steps"],
+                      "route": route.name}))
 
 
 def _decision_harness():

@@ -2,7 +2,10 @@
 
 A conventional 40 t truck (engine map, 12-speed gearbox with loss maps, two driven axles'
 traction limits) over the paper's profile and over VECTO's Regional Delivery cycle, 1 m
-distance steps. ``sim_us_per_step_*`` time the compiled loop alone; ``simulate_us_per_step_*``
+distance steps, fixed (``adaptive_steps=False``: every step the same work, so that the
+figure follows the kernel's cost; ``adaptive_us_per_step`` beside the Regional Delivery one
+is the same trip at the default adaptive steps, fewer and longer, each a little dearer).
+``sim_us_per_step_*`` time the compiled loop alone; ``simulate_us_per_step_*``
 time the whole :func:`hatsim.simulate` call (inputs, envelopes, strategy set-up, loop,
 DataFrame, KPIs; the loss tables are built on the first call for a driveline and cached)
 divided by the same steps. ``*_paper_hybrid`` runs the paper's strategy with the trailer
@@ -64,7 +67,7 @@ def report(name, sec, n, **extra):
 
 
 def main() -> None:
-    opts = SimOptions(ds_max_m=1.0, dt_max_s=0.5)
+    opts = SimOptions(ds_max_m=1.0, dt_max_s=0.5, adaptive_steps=False)
     truck = preset("generic_40t")
     drv = Driver(cruise_speed_mps=80 / 3.6)
     sec, n, dt = time_kernel(truck, paper_profile(), drv, opts)
@@ -84,8 +87,11 @@ def main() -> None:
 
         vj = load_vecto_job(job, SHARED / "declaration", loading="reference", cycle_path=cyc)
         sec, n, dt = time_kernel(vj.truck, vj.route, vecto_driver(vj), opts)
+        sec_a, n_a, _ = time_kernel(vj.truck, vj.route, vecto_driver(vj),
+                                    SimOptions(ds_max_m=1.0, dt_max_s=0.5))
         report("sim_us_per_step_regional_delivery", sec, n, median_dt_s=round(dt, 4),
-               ds_max_m=1.0, kernel_seconds=round(sec, 4))
+               ds_max_m=1.0, kernel_seconds=round(sec, 4),
+               adaptive_us_per_step=round(sec_a / n_a * 1e6, 3), adaptive_steps=n_a)
         sec, n = time_simulate(vj.truck, vj.route, "none", vecto_driver(vj), opts)
         report("simulate_us_per_step_regional_delivery", sec, n, seconds=round(sec, 4),
                loss_tables="cached")

@@ -4,8 +4,8 @@
 DataFrame) of VECTO's 40 t job on Regional Delivery at reference loading, default options,
 numba's cache and the loss tables warm, best of 9 [ms]; ``full_timeseries_ms`` beside it is
 :func:`hatsim.simulate` of the same run (DataFrame and KPIs). ``trip_steps_regional_delivery``:
-the steps that run takes; ``adaptive_steps`` beside each, the same with
-``SimOptions(adaptive_steps=True)`` (opt-in).
+the steps that run takes (the default options take adaptive steps); ``fixed_steps`` beside
+each, the same with ``SimOptions(adaptive_steps=False)``.
 
 ``long_route_peak_rss_mb``: the peak resident memory of a fresh process that simulates the
 same truck over Regional Delivery repeated 80 times end to end (about 2 070 km, built here
@@ -136,14 +136,14 @@ def main() -> None:
     truck, route, driver = load()
     ms, (kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver))
     full_ms, _ = best_ms(lambda: simulate(truck, route, "none", driver))
-    adaptive = SimOptions(adaptive_steps=True)
-    ad_ms, (ad_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, adaptive))
+    fixed = SimOptions(adaptive_steps=False)
+    fx_ms, (fx_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, fixed))
     print(json.dumps({"name": "trip_ms_regional_delivery", "value": round(ms, 2), "unit": "ms",
                       "path": "simulate_kpis", "full_timeseries_ms": round(full_ms, 2),
-                      "adaptive_steps_ms": round(ad_ms, 2),
+                      "fixed_steps_ms": round(fx_ms, 2),
                       "distance_km": round(kpis["distance_km"], 2)}))
     print(json.dumps({"name": "trip_steps_regional_delivery", "value": kpis["steps"],
-                      "unit": "steps", "adaptive_steps": ad_kpis["steps"]}))
+                      "unit": "steps", "fixed_steps": fx_kpis["steps"]}))
     rss, sec, info = child_run("stream")
     rss_r, sec_r, info_r = child_run("stream-rows")
     rss_1s, sec_1s, info_1s = child_run("stream-1s-rows")

@@ -1,9 +1,10 @@
 """Regenerate the step-convergence table of ``docs/simulation.md``.
 
 Fuel and trip time of two trips over a grid of step settings (``ds_max_m`` x ``dt_max_s``),
-relative to a fine reference step (0.25 m, 0.05 s): the VECTO truck on Regional Delivery at
-reference loading with the ``vecto`` profile, and the generic 40 t truck (conventional) on
-the paper's road with hatsim's default driver. The table goes between the doc's
+relative to a fine reference step (0.25 m, 0.05 s, fixed steps): the VECTO truck on Regional
+Delivery at reference loading with the ``vecto`` profile, and the generic 40 t truck
+(conventional) on the paper's road with hatsim's default driver; each with adaptive steps
+(the default) and with fixed ones. The tables go between the doc's
 ``<!-- BEGIN convergence -->`` / ``<!-- END convergence -->`` markers.
 
     .venv/bin/python scripts/convergence.py [--shared ../shared/data/vecto]
@@ -35,9 +36,10 @@ def trips(vecto: Path) -> dict:
             (paper_road_trip(), (so.ds_max_m, so.dt_max_s))}
 
 
-def table(name, conv, default) -> str:
+def table(name, conv, default, adaptive) -> str:
     f0, t0 = conv["reference"]
-    lines = [f"{name}: reference ({FINE_STEP[0]:g} m, {FINE_STEP[1]:g} s) "
+    how = "adaptive steps (the default)" if adaptive else "fixed steps (`adaptive_steps=False`)"
+    lines = [f"{name}, {how}: reference ({FINE_STEP[0]:g} m, {FINE_STEP[1]:g} s, fixed) "
              f"{f0:.2f} g/km, {t0:.1f} s; the default step ({default[0]:g} m, "
              f"{default[1]:g} s) in bold. FC / time against the reference [%]:", "",
              "| ds_max_m \\ dt_max_s | " + " | ".join(f"{dt:g} s" for dt in DT_S) + " |",
@@ -58,9 +60,10 @@ def main() -> None:
     args = ap.parse_args()
     blocks = []
     for name, (run, default) in trips(args.shared).items():
-        grid = step_convergence(run, sorted(set(DS_M) | {default[0]}),
-                                sorted(set(DT_S) | {default[1]}))
-        blocks.append(table(name, grid, default))
+        for adaptive in (True, False):
+            grid = step_convergence(run, sorted(set(DS_M) | {default[0]}),
+                                    sorted(set(DT_S) | {default[1]}), adaptive=adaptive)
+            blocks.append(table(name, grid, default, adaptive))
     body = "\n\n".join(blocks)
     print(body)
     text = DOC.read_text(encoding="utf-8")

@@ -71,9 +71,8 @@ class SimOptions(Model):
     """Longest time step [s]."""
     ds_max_m: bounded(0.01, 50) = 2.0
     """Longest distance step [m]: dt = min(dt_max, ds_max / v)."""
-    adaptive_steps: StrictBool = False
-    """Long steps where nothing changes (off by default: docs/simulation.md says which of
-    the suite's checks it does not hold): a steady cruise at the target (clutch
+    adaptive_steps: StrictBool = True
+    """Long steps where nothing changes: a steady cruise at the target (clutch
     closed, no shift, no limit reached), look-ahead coasting and standing at idle take steps
     of up to ``dt_cruise_max_s`` / ``ds_cruise_max_m``, ended where the target changes, an
     envelope is crossed, the coasting ends or a stop is landed on; a launch takes steps of

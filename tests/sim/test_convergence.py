@@ -1,12 +1,13 @@
 """Fuel and trip time do not depend on the step settings: a grid of ``ds_max_m`` x
-``dt_max_s`` against a fine reference step (0.25 m, 0.05 s), on Regional Delivery (VECTO
-truck, ``vecto`` profile) and the paper's road (generic 40 t, default driver). The table in
-docs/simulation.md comes from scripts/convergence.py.
+``dt_max_s`` against a fine reference step (0.25 m, 0.05 s, fixed steps), on Regional
+Delivery (VECTO truck, ``vecto`` profile) and the paper's road (generic 40 t, default
+driver), with adaptive steps (the default) and fixed ones. The tables in docs/simulation.md
+come from scripts/convergence.py.
 
-Measured (docs/simulation.md): the grid's settings within 0.5 %; the default step within
-0.17 % (Regional Delivery FC) and 0.16 % (paper road, time): the issue's 0.1 % at the
-default step is not met at fixed steps. With adaptive steps at the default the paper's road
-is within 0.01 %, Regional Delivery +0.14 % FC.
+Measured (docs/simulation.md): every setting within 0.5 % (the largest +0.49 % FC, Regional
+Delivery at 10 m, 2 s, adaptive); the default within 0.1 % (Regional Delivery +0.01 % FC,
++0.06 % time; the paper's road +0.01 % / -0.01 %); fixed steps at the default +0.22 % /
++0.07 % and +0.02 % / -0.02 %.
 """
 
 from __future__ import annotations
@@ -22,36 +23,36 @@ DEFAULT = (2.0, 0.5)
 
 @pytest.fixture(scope="module")
 def grids(vecto_dir):
-    return {"rd": step_convergence(regional_delivery_trip(vecto_dir), DS_M, DT_S),
-            "paper": step_convergence(paper_road_trip(), DS_M, DT_S)}
+    rd, paper = regional_delivery_trip(vecto_dir), paper_road_trip()
+    return {(trip, adaptive): step_convergence(run, DS_M, DT_S, adaptive=adaptive)
+            for trip, run in (("rd", rd), ("paper", paper)) for adaptive in (True, False)}
 
 
+@pytest.mark.parametrize("adaptive", [True, False], ids=["adaptive", "fixed"])
 @pytest.mark.parametrize("trip", ["rd", "paper"])
-def test_every_step_setting_within_half_a_percent(grids, trip):
+def test_every_step_setting_within_half_a_percent(grids, trip, adaptive):
     for ds in DS_M:
         for dt in DT_S:
-            tol = 0.005
-            f, t = grids[trip][ds, dt]
-            assert abs(f) <= tol and abs(t) <= tol, (trip, ds, dt, f, t)
+            f, t = grids[trip, adaptive][ds, dt]
+            assert abs(f) <= 0.005 and abs(t) <= 0.005, (trip, ds, dt, f, t)
 
 
 @pytest.mark.parametrize("trip", ["rd", "paper"])
-def test_adaptive_steps_at_the_default_within_a_tenth_of_a_percent(trip, vecto_dir):
-    # long steps where nothing changes, 0.1 s steps in a launch, 2 m / 0.5 s elsewhere.
-    # Measured: Regional Delivery (vecto profile) FC +0.14 %, time +0.03 %; the paper's road
-    # +0.01 % / +0.00 % (the fixed default step: +0.17 % / -0.00 % and -0.06 % / -0.16 %)
-    run = regional_delivery_trip(vecto_dir) if trip == "rd" else paper_road_trip()
-    grid = step_convergence(run, [DEFAULT[0]], [DEFAULT[1]], adaptive=True)
-    f, t = grid[DEFAULT]
-    tol = 0.002 if trip == "rd" else 0.001
-    assert abs(f) <= tol and abs(t) <= tol, (trip, f, t)
+def test_the_default_step_within_a_tenth_of_a_percent(grids, trip):
+    # the default options: adaptive steps (long ones where nothing changes, 0.1 s in a
+    # launch, 2 m / 0.5 s elsewhere). Measured: Regional Delivery +0.01 % FC, +0.06 % time;
+    # the paper's road +0.01 % / -0.01 %
+    f, t = grids[trip, True][DEFAULT]
+    assert abs(f) <= 0.001 and abs(t) <= 0.001, (trip, f, t)
 
 
 @pytest.mark.parametrize("trip", ["rd", "paper"])
-def test_default_step_close_to_the_fine_reference(grids, trip):
-    # 0.2 %: measured +0.17 % FC (Regional Delivery) and -0.16 % time (paper road)
-    f, t = grids[trip][DEFAULT]
-    assert abs(f) <= 0.002 and abs(t) <= 0.002, (trip, f, t)
+def test_fixed_default_step_close_to_the_fine_reference(grids, trip):
+    # every step 2 m / 0.5 s (adaptive_steps=False): within 0.3 %. Measured: Regional
+    # Delivery +0.22 % FC (the distance step's extra brake energy), +0.07 % time; the paper's
+    # road +0.02 % / -0.02 %
+    f, t = grids[trip, False][DEFAULT]
+    assert abs(f) <= 0.003 and abs(t) <= 0.003, (trip, f, t)
 
 
 def test_a_step_spanning_several_samples_still_serves_every_stop(vecto_dir):
@@ -77,8 +78,8 @@ def test_adaptive_steps_take_fewer_steps_and_keep_the_books():
     from hatsim.vehicle import preset
 
     truck, road = preset("generic_40t"), paper_profile()
-    fixed = simulate(truck, road, "none", None, SimOptions())
-    res = simulate(truck, road, "none", None, SimOptions(adaptive_steps=True))
+    fixed = simulate(truck, road, "none", None, SimOptions(adaptive_steps=False))
+    res = simulate(truck, road, "none", None, SimOptions())          # adaptive steps
     k, k0 = res.kpis, fixed.kpis
     assert k["completed"] and k0["completed"]
     assert k["steps"] < 0.85 * k0["steps"]        # measured 4,761 against 6,151
