@@ -145,27 +145,35 @@ def test_limits_hold_whatever_the_parameters(case):
     assert np.all(df["speed_mps"].to_numpy() <= v_cap + 0.02)
 
 
-def test_landings_that_slip_their_clutch_and_their_locks_stay_within_the_full_load():
-    """A weak engine (half the generic full load, rising 2.6 N m per rpm above its 754 rpm
-    idle) with a 27.6 t trailer crawls up 5 % shifting among gears 3-6, and its landings
-    after a shift slip the clutch (the input below the slip speed). Such a step starts
-    without tyre slip (the interruption) and ends with that of its force, which brings the
-    input up to the engine's speed: the lock must be judged with that slip, or the input
-    drags the engine up within a step solved as slipping and the flywheel's torque comes on
-    top of the full load (up to 7 %). In the step where the clutch then locks, the wheels'
-    spin-up to their new slip is taken at the speed the step ends with at the limited force
-    (at the commanded one it put the engine 0.8 % over its full load)."""
+def weak_truck(payload_kg):
+    """The generic truck with half its full load on an engine stretched to 754-1500 rpm (its
+    full load rising 2.6 N m per rpm above idle, its emergency upshift at 1 242 rpm), 12
+    gears 16..1 and an axle ratio of 4: on a 5-6 % climb it crawls, shifting."""
     idle, n_max = 754.0, 1500.0
     n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
-    truck = preset("generic_40t", driveline=dict(
+    return preset("generic_40t", driveline=dict(
         axle_ratio=4.0,
         gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(16.0, 1.0, N_GEARS)]),
         engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
                     full_load=[(n_of(n), t * 0.5) for n, t in GENERIC_FULL_LOAD],
                     drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
-        trailer=dict(mass_kg=7500.0 + 20120.0, payload_kg=20120.0))
-    drv = Driver(cruise_speed_mps=20 / 3.6, kp_per_s=1.0, ki_per_s2=0.0, overspeed_mps=0.0)
-    df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.05]), "none", drv, SimOptions()).df
+        trailer=dict(mass_kg=7500.0 + payload_kg, payload_kg=payload_kg))
+
+
+CRAWL = Driver(cruise_speed_mps=20 / 3.6, kp_per_s=1.0, ki_per_s2=0.0, overspeed_mps=0.0)
+
+
+def test_landings_that_slip_their_clutch_and_their_locks_stay_within_the_full_load():
+    """The weak truck with a 25 t payload crawls up 6 % shifting among low gears, and its
+    landings after a shift slip the clutch (the input below the slip speed). Such a step
+    starts without tyre slip (the interruption) and ends with that of its force, which
+    brings the input up to the engine's speed: the lock must be judged with that slip, or
+    the input drags the engine up within a step solved as slipping and the flywheel's torque
+    comes on top of the full load (up to 7 %). In the step where the clutch then locks, the
+    wheels' spin-up to their new slip is taken at the speed the step ends with at the
+    limited force (at the commanded one it put the engine 0.8 % over its full load)."""
+    truck = weak_truck(25000.0)
+    df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.06]), "none", CRAWL, SimOptions()).df
     fl = np.array(truck.engine.full_load, float)
     w = df["engine_speed_radps"].to_numpy()
     t_full = curve_torque(w, fl[:, 0] * np.pi / 30, fl[:, 1])
@@ -176,3 +184,25 @@ def test_landings_that_slip_their_clutch_and_their_locks_stay_within_the_full_lo
     assert landings.sum() >= 3 and locks.sum() >= 3          # the cases are there
     over = df["engine_torque_nm"].to_numpy() - (t_full * 1.001 + 2.0)
     assert over.max() <= 0.0, over.max()
+
+
+def test_an_emergency_upshift_does_not_land_below_idle():
+    """The weak truck with a 20 t payload on 5 %: in gear 4 at 1.8 m/s its engine reaches the
+    emergency upshift speed (1 242 rpm, far below its 1 500 rpm maximum), and gear 5 would
+    land after the interruption's 0.5 m/s of lost speed below idle, to be shifted down at
+    once: 587 such landings and 622 shifts in the trip. Held in its gear instead, the truck
+    lands every upshift at or above idle."""
+    truck = weak_truck(20120.0)
+    res = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.05]), "none", CRAWL, SimOptions())
+    df = res.df
+    assert res.kpis["completed"]
+    gear = df["gear"].to_numpy()
+    ratios = np.array([g.ratio for g in truck.driveline.gears])
+    kr = truck.driveline.axle_ratio / truck.tyres_drive.rolling_radius_m
+    # an upshift lands where the recorded gear steps up (the interruption ends within that
+    # step, which ends at the speed it left; no tyre slip with the clutch open)
+    ups = np.flatnonzero((gear[1:] > gear[:-1]) & (gear[:-1] > 0)) + 1
+    assert ups.size >= 10                                     # the climb is there
+    w_in = df["speed_mps"].to_numpy()[ups] * kr * ratios[gear[ups] - 1]
+    idle = truck.engine.idle_speed_rpm * np.pi / 30
+    assert w_in.min() >= idle * (1 - 1e-9), w_in.min() / idle

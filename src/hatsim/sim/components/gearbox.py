@@ -200,11 +200,12 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
     crawl in it. ``w_floor`` [rad/s] is the lowest input speed a gear may run at (the idle
     speed, or the clutch-slip speed where the clutch must not slip): below it at
     ``v_t2_stall`` the gearbox shifts down at once, into the highest gear at or above it at
-    ``v_t2_land`` (the drive wheels' speed at the end of the interruption). An upshift (normal
-    or early) is taken only into a gear whose input at ``v_t2_hold`` (the speed after the
-    minimum time between shift starts, at the commanded deceleration while the driver slows
-    down) is at or above the clutch-slip speed: no upshift while braking into a gear the
-    braking takes below it.
+    ``v_t2_land`` (the drive wheels' speed at the end of the interruption); an emergency
+    upshift (above the upper limit) only into a gear at or above it at ``v_t2_land``, else
+    the gear is held. An upshift (normal or early) is taken only into a gear whose input at
+    ``v_t2_hold`` (the speed after the minimum time between shift starts, at the commanded
+    deceleration while the driver slows down) is at or above the clutch-slip speed: no
+    upshift while braking into a gear the braking takes below it.
     """
     ratios = gb.ratios
     w_up_t = gb.up_speed_radps
@@ -239,6 +240,13 @@ def choose_gear(p, gb, en, f2_req, v_t2, v_t2_stall, gear, t_ret_out, t_ret_in,
         g = gear + 1
         while g < ng - 1 and w_wheel_ax * ratios[g] >= w_emerg:
             g += 1
+        # never into a gear whose input falls below the floor where it lands: it would be
+        # shifted down at once after the interruption (on a steep climb, over and over). The
+        # gear is held instead; its full load ends at the engine's maximum speed, so the
+        # truck goes no faster in it
+        w_land_ax = v_t2_land / r2 * ia
+        while g > gear and w_land_ax * ratios[g] < w_floor:
+            g -= 1
         return g
     if not allow_normal:
         return gear
