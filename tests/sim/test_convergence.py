@@ -55,7 +55,8 @@ def test_fixed_default_step_close_to_the_fine_reference(grids, trip):
     assert abs(f) <= 0.003 and abs(t) <= 0.003, (trip, f, t)
 
 
-def test_a_step_spanning_several_samples_still_serves_every_stop(vecto_dir):
+@pytest.mark.parametrize("adaptive", [True, False], ids=["adaptive", "fixed"])
+def test_a_step_spanning_several_samples_still_serves_every_stop(vecto_dir, adaptive):
     # Regional Delivery is sampled every metre; at (2 m, 1 s) and (10 m, 2 s) steps span
     # several samples near its stops. Every stop is served for its time
     from hatsim.vecto_run import run_vecto
@@ -63,7 +64,7 @@ def test_a_step_spanning_several_samples_still_serves_every_stop(vecto_dir):
     for ds, dt in ((2.0, 1.0), (5.0, 1.0), (10.0, 2.0)):
         res, _, job = run_vecto(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
                                 vecto_dir / "cycles" / "Regional_Delivery.vdri", "reference",
-                                ds_max_m=ds, dt_max_s=dt)
+                                ds_max_m=ds, dt_max_s=dt, adaptive_steps=adaptive)
         df = res.df
         stood = df["dt_s"][df["driver_mode"] == 0].sum()
         assert stood == pytest.approx(job.route.stop_s.sum(), abs=1e-6), (ds, dt)

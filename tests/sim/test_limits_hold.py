@@ -72,13 +72,14 @@ def test_absurd_inputs_are_refused_naming_the_field(overrides, text):
 # Tolerances, and why:
 # - engine speed: the recorded speed is the step's mean of its start and end speeds; the
 #   solve ends a step at most at the maximum speed (its full load ends there) and starts none
-#   above it, so the mean is at most the maximum: 1e-6 relative for round-off (measured: 0).
+#   above it, so the mean is at most the maximum: 1e-6 relative for round-off (measured:
+#   2e-16).
 # - torque: the full load is read at the step's mean speed, which the solve predicts from the
 #   acceleration it solves for (re-read until it moves by < 1e-4 of itself) and the tyres'
-#   slip at its force: 0.1 % + 2 N m (measured: at most 1.03 N m over, 0.05 %).
+#   slip at its force: 0.1 % + 2 N m (measured: at most 1.40 N m over).
 # - speed: the driver ends a step at most at target + overspeed; in a shift's traction
 #   interruption the truck rolls and is braked only beyond 0.01 m/s above it: 0.02 m/s
-#   (measured: 0.0084 m/s).
+#   (measured: 0.0099 m/s).
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
@@ -170,8 +171,8 @@ def test_landings_that_slip_their_clutch_and_their_locks_stay_within_the_full_lo
     brings the input up to the engine's speed: the lock must be judged with that slip, or
     the input drags the engine up within a step solved as slipping and the flywheel's torque
     comes on top of the full load (up to 7 %). In the step where the clutch then locks, the
-    wheels' spin-up to their new slip is taken at the speed the step ends with at the
-    limited force (at the commanded one it put the engine 0.8 % over its full load)."""
+    wheels' spin-up to their new slip must be taken at the speed the step ends with at the
+    limited force, not at the commanded one (0.8 % over the full load)."""
     truck = weak_truck(25000.0)
     df = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.06]), "none", CRAWL, SimOptions()).df
     fl = np.array(truck.engine.full_load, float)
@@ -190,8 +191,8 @@ def test_an_emergency_upshift_does_not_land_below_idle():
     """The weak truck with a 20 t payload on 5 %: in gear 4 at 1.8 m/s its engine reaches the
     emergency upshift speed (1 242 rpm, far below its 1 500 rpm maximum), and gear 5 would
     land after the interruption's 0.5 m/s of lost speed below idle, to be shifted down at
-    once: 587 such landings and 622 shifts in the trip. Held in its gear instead, the truck
-    lands every upshift at or above idle."""
+    once, over and over (more than 600 shifts in the trip). Every upshift lands at or above
+    idle, the floor below the clutch-opening speed (10 km/h), where these landings are."""
     truck = weak_truck(20120.0)
     res = simulate(truck, grade_road([0.0, 0.0, 0.0, 0.05]), "none", CRAWL, SimOptions())
     df = res.df
@@ -206,3 +207,6 @@ def test_an_emergency_upshift_does_not_land_below_idle():
     w_in = df["speed_mps"].to_numpy()[ups] * kr * ratios[gear[ups] - 1]
     idle = truck.engine.idle_speed_rpm * np.pi / 30
     assert w_in.min() >= idle * (1 - 1e-9), w_in.min() / idle
+    # it still shifts often (6-7-8 and back: the downshift rule reads the driver's demand,
+    # the landing check the full load), but not in that loop: measured 173 shifts
+    assert res.kpis["gear_shifts"] < 300

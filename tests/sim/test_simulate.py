@@ -154,11 +154,14 @@ def test_stop_on_a_steep_climb_no_backward_jump():
 
 
 def test_halving_time_step_changes_trip_energy_less_than_half_percent():
+    # every step length halved: the usual ones, the adaptive steps' long ones and a launch's
     truck = preset("generic_40t")
     route = paper_profile()
     e = []
-    for dt, ds in ((0.5, 2.0), (0.25, 1.0)):
-        r = simulate(truck, route, "paper", options=SimOptions(dt_max_s=dt, ds_max_m=ds))
+    for k in (1.0, 0.5):
+        opts = SimOptions(dt_max_s=0.5 * k, ds_max_m=2.0 * k, dt_cruise_max_s=2.0 * k,
+                          ds_cruise_max_m=50.0 * k, dt_launch_max_s=0.1 * k)
+        r = simulate(truck, route, "paper", options=opts)
         e.append(r.kpis["engine_energy_pos_kwh"] + r.kpis["em_energy_pos_kwh"])
     assert abs(e[1] / e[0] - 1) < 0.005
 

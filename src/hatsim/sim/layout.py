@@ -270,7 +270,7 @@ STATE: dict[str, tuple[Field, ...]] = {
         F("shift_left_s", "s", "time left of the traction interruption"),
         F("shift_target", "-", "gear being shifted into (0-based)", "i8"),
         F("shift_frac", "-", "share of the interruption left that this step takes"),
-        F("last_shift_s", "s", "time the last shift started"),
+        F("last_shift_s", "s", "time the last shift or launch engagement started"),
         F("next_check_s", "s", "time the shift rules next run"),
     ),
     "battery": (
