@@ -27,7 +27,7 @@ from hatsim.sim.components.gearbox import tractor_engine_side
 
 @njit(cache=True)
 def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear,
-                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e):
+                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh):
     """Drive-axle force when the engine sits on a torque limit.
 
     Solves g(F) = T_in(F) + I k a(F) + S(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in,
@@ -35,7 +35,8 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
     the limit torque less the auxiliaries: the engine's flywheel (I k, k = i_axle i_gear / r)
     takes or gives I k a as the truck accelerates, and S(F) what spinning the wheels up to the
     slip of F takes (:func:`hatsim.sim.components.axles.slip_spin_up_torque`) at the speed
-    v + a(F) dt the step ends with (``slip_k`` = I k / dt, zero without tyre slip). ``f_0``
+    v + a(F) dt the step ends with (``slip_k`` = I k / dt, zero without tyre slip) and the
+    slip of F held within the adhesion ``f_adh`` (the force the traction limit leaves). ``f_0``
     is the demanded force and ``g_0`` its excess over the limit. Secant steps from a
     lossless first guess; the tables are piecewise linear, so two or three evaluations of
     T_in suffice.
@@ -49,8 +50,8 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
     f_b = f_a - g_a / slope
     t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
     g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
-           + slip_spin_up_torque(f_b, slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0),
-                                 e0, f_e)
+           + slip_spin_up_torque(min(max(f_b, -f_adh), f_adh),
+                                 slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0), e0, f_e)
            - t_target)
     for _it in range(6):
         if abs(g_b) < 1e-6:
@@ -64,8 +65,9 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
         f_b = f_new
         t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
         g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
-               + slip_spin_up_torque(f_b, slip_k * max(v + (f_b + f3 - f_res) / m_in * dt,
-                                                       0.0), e0, f_e)
+               + slip_spin_up_torque(min(max(f_b, -f_adh), f_adh),
+                                     slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0),
+                                     e0, f_e)
                - t_target)
     return f_b, t_in, t_ax
 
@@ -271,7 +273,8 @@ def solve(p, tb, st, sv, t_ret_in):
                 f2, t_in, t_ax_in = solve_engine_limit(p, gb, f2_req, t_e - t_lim,
                                                        t_lim - t_aux - t_sync, I_e * k_fly,
                                                        m_in, f3, f_res, v_t2, gear, t_ret_out,
-                                                       t_ret_in, slip_k, v, dt, e2, f_e)
+                                                       t_ret_in, slip_k, v, dt, e2, f_e,
+                                                       f2_adh)
                 if at_limit == -1:
                     break
                 if f2 > f2_req:               # never more than the driver asks for
