@@ -41,8 +41,9 @@ def pack(arrays: dict[str, dict[str, np.ndarray]]):
     missing = [f"{g}.{n}" for g, n, _ in tables if n not in arrays.get(g, {})]
     if missing:
         raise ValueError(f"tables missing: {', '.join(missing)}")
+    declared = {(g, n) for g, n, _ in tables}
     extra = [f"{g}.{n}" for g, names in arrays.items() for n in names
-             if (g, n) not in {(g2, n2) for g2, n2, _ in tables}]
+             if (g, n) not in declared]
     if extra:
         raise ValueError(f"tables not declared in hatsim.sim.layout: {', '.join(extra)}")
     foff = ioff = 0
