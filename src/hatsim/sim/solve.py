@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from hatsim.physics.loads import linear_slip, wheel_tangential_speed
+from hatsim.physics.loads import wheel_tangential_speed
 from hatsim.sim.compiled import curve_torque, inline
 from hatsim.sim.components import eaxle
 from hatsim.sim.components.axles import bounded_slip, slip_spin_up_torque
@@ -23,6 +23,18 @@ from hatsim.sim.components.brakes import retarder_wheel_force, service_brake_for
 from hatsim.sim.components.driver import MODE_BRAKE, MODE_COAST, MODE_SHIFT
 from hatsim.sim.components.engine import dynamic_full_load_torque, run_down
 from hatsim.sim.components.gearbox import tractor_engine_side
+
+
+@inline
+def limit_excess(p, gb, f, t_target, i_k, m_in, f3, f_res, v_t2, gear, t_ret_out, t_ret_in,
+                 slip_k, v, dt, e0, f_e, f_adh):
+    """(g(F), T_in(F), axle input torque at F) of :func:`solve_engine_limit` at the drive
+    axle's force ``f`` [N]."""
+    t_in, t_ax = tractor_engine_side(p, gb, f, v_t2, gear, t_ret_out, t_ret_in)
+    g = (t_in + i_k * (f + f3 - f_res) / m_in
+         + slip_spin_up_torque(f, f_adh, slip_k, v + (f + f3 - f_res) / m_in * dt, e0, f_e)
+         - t_target)
+    return g, t_in, t_ax
 
 
 @njit(cache=True)
@@ -36,10 +48,10 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
     takes or gives I k a as the truck accelerates, and S(F) what spinning the wheels up to the
     slip of F takes (:func:`hatsim.sim.components.axles.slip_spin_up_torque`) at the speed
     v + a(F) dt the step ends with (``slip_k`` = I k / dt, zero without tyre slip) and the
-    slip of F held within the adhesion ``f_adh`` (the force the traction limit leaves). ``f_0``
-    is the demanded force and ``g_0`` its excess over the limit. Secant steps from a
-    lossless first guess; the tables are piecewise linear, so two or three evaluations of
-    T_in suffice.
+    slip of F held within the adhesion ``f_adh`` (the force the traction limit leaves);
+    :func:`limit_excess` evaluates g. ``f_0`` is the demanded force and ``g_0`` its excess
+    over the limit. Secant steps from a lossless first guess; the tables are piecewise
+    linear, so two or three evaluations of T_in suffice.
 
     Returns (F, T_in(F), axle input torque at F).
     """
@@ -48,11 +60,8 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
     f_a = f_0
     g_a = g_0
     f_b = f_a - g_a / slope
-    t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
-    g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
-           + slip_spin_up_torque(min(max(f_b, -f_adh), f_adh),
-                                 slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0), e0, f_e)
-           - t_target)
+    g_b, t_in, t_ax = limit_excess(p, gb, f_b, t_target, i_k, m_in, f3, f_res, v_t2, gear,
+                                   t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh)
     for _it in range(6):
         if abs(g_b) < 1e-6:
             break
@@ -63,12 +72,8 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
         f_a = f_b
         g_a = g_b
         f_b = f_new
-        t_in, t_ax = tractor_engine_side(p, gb, f_b, v_t2, gear, t_ret_out, t_ret_in)
-        g_b = (t_in + i_k * (f_b + f3 - f_res) / m_in
-               + slip_spin_up_torque(min(max(f_b, -f_adh), f_adh),
-                                     slip_k * max(v + (f_b + f3 - f_res) / m_in * dt, 0.0),
-                                     e0, f_e)
-               - t_target)
+        g_b, t_in, t_ax = limit_excess(p, gb, f_b, t_target, i_k, m_in, f3, f_res, v_t2, gear,
+                                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh)
     return f_b, t_in, t_ax
 
 
@@ -212,8 +217,7 @@ def solve(p, tb, st, sv, t_ret_in):
             f2 = f2_req
             t_in = t_in_req
             t_ax_in = t_ax_req
-            t_spin_req = slip_spin_up_torque(min(max(f2_req, -f2_adh), f2_adh),
-                                             slip_k * max(v + a_cmd * dt, 0.0), e2, f_e)
+            t_spin_req = slip_spin_up_torque(f2_req, f2_adh, slip_k, v + a_cmd * dt, e2, f_e)
             at_limit = 0                      # 1: full load, -1: drag
             # first read at the acceleration the truck has had (up to the command): near full
             # load that is what the limit gives, so one solve settles; a step the limit does not
@@ -231,8 +235,8 @@ def solve(p, tb, st, sv, t_ret_in):
             for it in range(20):
                 e_st = e2
                 if slip_on and (not slipping or lock):
-                    e_st = min(max(linear_slip(min(max(f_st, -f2_adh), f2_adh), n2,
-                                               p.axles.slip_stiffness2), -0.5), 0.5)
+                    e_st = bounded_slip(min(max(f_st, -f2_adh), f2_adh), n2,
+                                        p.axles.slip_stiffness2)
                 w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
                 if not slipping or lock:
                     w_chk = 0.5 * (w_e + max(w_gb1, w_e if lock else 0.0))

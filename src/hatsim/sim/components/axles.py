@@ -68,14 +68,16 @@ def resistances(p, aero, st, sv):
 
 
 @inline
-def slip_spin_up_torque(f, slip_c, e0, f_e):
+def slip_spin_up_torque(f, f_adh, slip_k, v_end, e0, f_e):
     """Engine torque [N m] that spinning the drive wheels up from slip ``e0`` to the slip of
-    force ``f`` [N] takes within the step: slip_c (1/(1 - e(f)) - 1/(1 - e0)), with the
-    linear tyre e(f) = f / f_e (``f_e`` = C N2 [N]) limited to +-0.5 and slip_c = I k v / dt,
-    v the speed the step ends with at that force (zero without tyre slip)."""
+    force ``f`` [N] takes within the step: slip_k max(v_end, 0) (1/(1 - e(f)) - 1/(1 - e0)),
+    with the force held within the adhesion +-``f_adh`` [N], the linear tyre e(f) = f / f_e
+    (``f_e`` = C N2 [N]) limited to +-0.5, ``slip_k`` = I k / dt (zero without tyre slip)
+    and ``v_end`` the speed the step ends with at that force [m/s]."""
+    slip_c = slip_k * max(v_end, 0.0)
     if slip_c == 0.0:
         return 0.0
-    e = min(max(f / f_e, -0.5), 0.5)
+    e = min(max(min(max(f, -f_adh), f_adh) / f_e, -0.5), 0.5)
     return slip_c * (1.0 / (1.0 - e) - 1.0 / (1.0 - e0))
 
 
