@@ -98,19 +98,24 @@ def bench_dp(truck, route, driver, options, energy) -> None:
 
 
 def bench_ecms(truck, route, driver, options) -> None:
-    t_rules = best(lambda: simulate(truck, route, Rules(), driver, options), 7)
-    t_ecms = best(lambda: simulate(truck, route, ECMS(), driver, options), 7)
-    steps = simulate(truck, route, ECMS(), driver, options).kpis["steps"]
+    def timed(opts):
+        """(ECMS seconds, rules seconds, the ECMS run's steps) at ``opts``."""
+        last = {}
+
+        def ecms():
+            last["kpis"] = simulate(truck, route, ECMS(), driver, opts).kpis
+
+        t_rules = best(lambda: simulate(truck, route, Rules(), driver, opts), 7)
+        return best(ecms, 7), t_rules, last["kpis"]["steps"]
+
+    t_ecms, t_rules, steps = timed(options)
     # beside it, the same at fixed steps (every step min(dt_max, ds_max / v)): more steps,
     # each one's decision the same
-    fixed = options.model_copy(update={"adaptive_steps": False})
-    f_rules = best(lambda: simulate(truck, route, Rules(), driver, fixed), 7)
-    f_ecms = best(lambda: simulate(truck, route, ECMS(), driver, fixed), 7)
+    f_ecms, f_rules, f_steps = timed(options.model_copy(update={"adaptive_steps": False}))
     print(json.dumps({"name": "ecms_time_ratio", "value": round(t_ecms / t_rules, 3),
                       "unit": "-", "ecms_seconds": round(t_ecms, 4),
                       "rules_seconds": round(t_rules, 4), "steps": steps,
-                      "fixed_steps_ratio": round(f_ecms / f_rules, 3),
-                      "fixed_steps": simulate(truck, route, ECMS(), driver, fixed).kpis["steps"],
+                      "fixed_steps_ratio": round(f_ecms / f_rules, 3), "fixed_steps": f_steps,
                       "route": route.name}))
 
 

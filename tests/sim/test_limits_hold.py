@@ -90,6 +90,20 @@ from hatsim.vehicle import GENERIC_DRAG, GENERIC_FULL_LOAD  # noqa: E402
 N_GEARS = 12
 
 
+def stretched_truck(first, top, axle_ratio, idle, n_max, scale, payload_kg):
+    """The generic truck with 12 geometric gears first..top, the given axle ratio, its engine
+    curves stretched from idle to the maximum speed [rpm] and its full load scaled, and the
+    trailer's payload [kg]."""
+    n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
+    return preset("generic_40t", driveline=dict(
+        axle_ratio=axle_ratio,
+        gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(first, top, N_GEARS)]),
+        engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
+                    full_load=[(n_of(n), t * scale) for n, t in GENERIC_FULL_LOAD],
+                    drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
+        trailer=dict(mass_kg=7500.0 + payload_kg, payload_kg=payload_kg))
+
+
 @st.composite
 def trucks_and_drivers(draw):
     first = draw(st.floats(8.0, 20.0))
@@ -99,16 +113,9 @@ def trucks_and_drivers(draw):
     # in range: no gear step may be wider than the engine's speed range (the truck's check)
     n_max = draw(st.floats(max(1500.0, 1.01 * step * idle), 3000.0))
     scale = draw(st.floats(0.5, 1.6))
-    # the generic curves stretched from idle to the maximum speed, torques scaled
-    n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
     payload = draw(st.floats(0.0, 25400.0))
-    truck = preset("generic_40t", driveline=dict(
-        axle_ratio=draw(st.floats(1.5, 10.0)),
-        gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(first, top, N_GEARS)]),
-        engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
-                    full_load=[(n_of(n), t * scale) for n, t in GENERIC_FULL_LOAD],
-                    drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
-        trailer=dict(mass_kg=7500.0 + payload, payload_kg=payload))
+    truck = stretched_truck(first, top, draw(st.floats(1.5, 10.0)), idle, n_max, scale,
+                            payload)
     drv = Driver(cruise_speed_mps=draw(st.floats(20.0, 110.0)) / 3.6,
                  kp_per_s=draw(st.floats(0.01, 20.0)),
                  ki_per_s2=draw(st.one_of(st.just(0.0), st.floats(0.001, 10.0))),
@@ -150,15 +157,7 @@ def weak_truck(payload_kg):
     """The generic truck with half its full load on an engine stretched to 754-1500 rpm (its
     full load rising 2.6 N m per rpm above idle, its emergency upshift at 1 242 rpm), 12
     gears 16..1 and an axle ratio of 4: on a 5-6 % climb it crawls, shifting."""
-    idle, n_max = 754.0, 1500.0
-    n_of = lambda n: idle + (n - 560.0) * (n_max - idle) / (2100.0 - 560.0)  # noqa: E731
-    return preset("generic_40t", driveline=dict(
-        axle_ratio=4.0,
-        gears=[dict(ratio=float(r), efficiency=0.98) for r in np.geomspace(16.0, 1.0, N_GEARS)]),
-        engine=dict(idle_speed_rpm=idle, max_speed_rpm=n_max,
-                    full_load=[(n_of(n), t * 0.5) for n, t in GENERIC_FULL_LOAD],
-                    drag=[(n_of(n), t) for n, t in GENERIC_DRAG]),
-        trailer=dict(mass_kg=7500.0 + payload_kg, payload_kg=payload_kg))
+    return stretched_truck(16.0, 1.0, 4.0, 754.0, 1500.0, 0.5, payload_kg)
 
 
 CRAWL = Driver(cruise_speed_mps=20 / 3.6, kp_per_s=1.0, ki_per_s2=0.0, overspeed_mps=0.0)
