@@ -4,15 +4,21 @@ Delivery (VECTO truck, ``vecto`` profile) and the paper's road (generic 40 t, de
 driver), with adaptive steps (the default) and fixed ones. The tables in docs/simulation.md
 come from scripts/convergence.py.
 
-Measured (docs/simulation.md): every setting within 0.5 % (the largest +0.49 % FC, Regional
-Delivery at 10 m, 2 s, adaptive); the default within 0.1 % (Regional Delivery +0.01 % FC,
-+0.06 % time; the paper's road +0.01 % / -0.01 %); fixed steps at the default +0.22 % /
-+0.07 % and +0.02 % / -0.02 %.
+Measured (docs/simulation.md): every setting within 0.2 % (the largest -0.20 % FC, Regional
+Delivery at 10 m, 2 s, adaptive); the default within 0.1 % (Regional Delivery +0.08 % FC,
++0.05 % time; the paper's road +0.01 % / -0.01 %); fixed steps at the default +0.14 % /
++0.08 % and +0.01 % / -0.01 %. The bounds are the issue's (0.5 %, 0.1 %): neighbouring
+settings differ by up to 0.3 % where a gear choice on a knife's edge falls the other way.
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hatsim.sim.convergence import paper_road_trip, regional_delivery_trip, step_convergence
 
@@ -40,7 +46,7 @@ def test_every_step_setting_within_half_a_percent(grids, trip, adaptive):
 @pytest.mark.parametrize("trip", ["rd", "paper"])
 def test_the_default_step_within_a_tenth_of_a_percent(grids, trip):
     # the default options: adaptive steps (long ones where nothing changes, 0.1 s in a
-    # launch, 2 m / 0.5 s elsewhere). Measured: Regional Delivery +0.01 % FC, +0.06 % time;
+    # launch, 2 m / 0.5 s elsewhere). Measured: Regional Delivery +0.08 % FC, +0.05 % time;
     # the paper's road +0.01 % / -0.01 %
     f, t = grids[trip, True][DEFAULT]
     assert abs(f) <= 0.001 and abs(t) <= 0.001, (trip, f, t)
@@ -49,8 +55,7 @@ def test_the_default_step_within_a_tenth_of_a_percent(grids, trip):
 @pytest.mark.parametrize("trip", ["rd", "paper"])
 def test_fixed_default_step_close_to_the_fine_reference(grids, trip):
     # every step 2 m / 0.5 s (adaptive_steps=False): within 0.3 %. Measured: Regional
-    # Delivery +0.22 % FC (the distance step's extra brake energy), +0.07 % time; the paper's
-    # road +0.02 % / -0.02 %
+    # Delivery +0.14 % FC, +0.08 % time; the paper's road +0.01 % / -0.01 %
     f, t = grids[trip, False][DEFAULT]
     assert abs(f) <= 0.003 and abs(t) <= 0.003, (trip, f, t)
 
@@ -90,3 +95,68 @@ def test_adaptive_steps_take_fewer_steps_and_keep_the_books():
     assert df["distance_m"].iloc[-1] == pytest.approx(road.length_m)
     assert (df["dt_s"] * df["speed_mps"]).max() <= 50.0 * 1.05  # ds_cruise_max_m (end speed)
     assert k["fuel_g_per_km"] == pytest.approx(k0["fuel_g_per_km"], rel=2e-3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(kp=st.floats(0.01, 20.0), total_s=st.floats(0.05, 10.0), n=st.integers(1, 40),
+       err0=st.floats(-5.0, 5.0))
+def test_the_p_command_follows_the_continuous_loop_whatever_the_step(kp, total_s, n, err0):
+    # pure P control (no integral) towards a fixed target, integrated as the loop does it
+    # (v += a dt): after any number of equal steps the error is the continuous loop's,
+    # err0 exp(-kp t), and no step overshoots the target
+    from types import SimpleNamespace
+
+    from hatsim.sim.components.driver import pi_command
+
+    dp = SimpleNamespace(kp_per_s=kp, ki_per_s2=0.0)
+    dt = total_s / n
+    err = err0
+    for _ in range(n):
+        a = pi_command.py_func(dp, err, 0.0, 1.0 / dt)
+        step = a * dt
+        assert abs(step) <= abs(err) * (1 + 1e-12)
+        err -= step
+    assert err == pytest.approx(err0 * math.exp(-kp * total_s), rel=1e-9, abs=1e-12)
+
+
+def _rd_time_above_rpm(vecto_dir, rpm_min, **options):
+    """Time [s] the engine spends above ``rpm_min`` on Regional Delivery (VECTO's truck at
+    reference loading, hatsim's default driver options otherwise)."""
+    from hatsim.io.vecto import load_vecto_job
+    from hatsim.params import SimOptions
+    from hatsim.sim.run import simulate
+    from hatsim.vecto_run import vecto_driver
+
+    vj = load_vecto_job(vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto",
+                        vecto_dir / "declaration", loading="reference",
+                        cycle_path=vecto_dir / "cycles" / "Regional_Delivery.vdri")
+    df = simulate(vj.truck, vj.route, "none", vecto_driver(vj), SimOptions(**options)).df
+    return float(df["dt_s"][df["engine_speed_radps"] * 30 / math.pi > rpm_min].sum())
+
+
+def test_long_steps_do_not_hold_the_engine_past_its_upshift_line(vecto_dir):
+    # a step ends where the shift rules first act in it (gearbox.shift_cut): at 20 m / 2 s
+    # an upshift at full load is not a step late, so the engine does not spend longer
+    # revving past its line than at the fine step (measured 50 s and 58 s above 1 500 rpm;
+    # a step late, 103 s)
+    fine = _rd_time_above_rpm(vecto_dir, 1500.0, ds_max_m=0.25, dt_max_s=0.05,
+                              adaptive_steps=False)
+    coarse = _rd_time_above_rpm(vecto_dir, 1500.0, ds_max_m=20.0, dt_max_s=2.0)
+    assert fine > 30.0
+    assert abs(coarse - fine) < 15.0, (coarse, fine)
+
+
+@pytest.mark.parametrize("loading", ["empty", "reference"])
+def test_stop_and_go_at_the_default_step_close_to_the_fine_reference(vecto_dir, loading):
+    # VECTO's Construction cycle (stop and go, as RegionalDelivery): FC and time at the
+    # default options within 0.5 % of the fine reference step. Measured +0.20 % (empty) and
+    # +0.36 % (reference) FC, time within 0.1 %
+    from hatsim.vecto_run import run_vecto
+
+    job = vecto_dir / "40t_truck" / "40t_Long_Haul_Truck.vecto"
+    cyc = vecto_dir / "cycles" / "Construction.vdri"
+    _, k0, _ = run_vecto(job, cyc, loading, mission="RegionalDelivery", ds_max_m=0.25,
+                         dt_max_s=0.05, adaptive_steps=False)
+    _, k, _ = run_vecto(job, cyc, loading, mission="RegionalDelivery")
+    assert k["fc_map_g_per_km"] == pytest.approx(k0["fc_map_g_per_km"], rel=5e-3)
+    assert k["time_s"] == pytest.approx(k0["time_s"], rel=5e-3)

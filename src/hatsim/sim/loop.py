@@ -187,6 +187,7 @@ def run_loop(par, fbuf, ibuf, index, out, state, step, decide, sdata, mem, plan)
             continue
         # ------------------------------------------------------------ step length
         dt = driver.step_length(p, tb, st, sv)
+        dt = gearbox.shift_cut(p, tb, st, sv, t_ret_in, dt)
         road.step_grade(rd, st, sv, st.vehicle.speed_mps * dt)
         shift_left = st.gearbox.shift_left_s
         if shift_left > 0.0:

@@ -171,11 +171,15 @@ def usual_step(p, v):
 @inline
 def pi_command(dp, err, integral_m, inv_dt):
     """The speed controller's acceleration command [m/s^2] for the speed error ``err``
-    [m/s] and its integral [m], over a step of 1 / ``inv_dt`` [s]. The proportional gain
-    acts over the step: a gain above 1/dt would command more than reaches the target within
-    the step (overshoot; beyond 2/dt the speed oscillates ever wider), so the command is at
-    most the one that lands on the target at its end."""
-    return min(dp.kp_per_s, inv_dt) * err + dp.ki_per_s2 * integral_m
+    [m/s] and its integral [m], over a step of 1 / ``inv_dt`` [s].
+
+    The proportional action over the step is the continuous loop's, dv/dt = kp (v_ref - v):
+    the error decays by exp(-kp dt) within the step, so the command is
+    (1 - exp(-kp dt)) / dt err, whatever the step's length. (kp err held over the step
+    would do more, the more the longer the step: 58 % more at kp dt = 1, and beyond
+    kp dt = 2 the speed would oscillate ever wider.) It never commands more than lands on
+    the target at the step's end."""
+    return -math.expm1(-dp.kp_per_s / inv_dt) * inv_dt * err + dp.ki_per_s2 * integral_m
 
 
 @inline

@@ -114,6 +114,64 @@ def above_line(w, t, ws, ts):
 
 
 @inline
+def shift_cut(p, tb, st, sv, t_ret_in, dt):
+    """The step's length [s] cut to end where the shift rules would first act within it,
+    so that they act at the next step's start, not up to a step later (how late would
+    otherwise grow with the step).
+
+    That is where the gearbox input crosses a shift line, or, if it is already beyond one
+    or crosses it first, where the minimum time between shift starts runs out. The input's
+    speed is taken on at the last step's acceleration; accelerating, the upshift line is
+    crossed where its rule (:func:`above_line`) starts to hold, decelerating the downshift
+    line where :func:`below_line` does, both at the input torque the rules saw in the last
+    step (its demanded force at its drive-wheel speed). dt unchanged where neither falls
+    within the step, the clutch is not closed or a shift is under way; never cut below a
+    tenth of itself."""
+    g = st.gearbox
+    v = st.vehicle.speed_mps
+    a = st.vehicle.accel_prev_mps2
+    if g.clutch != 2 or g.shift_left_s > 0.0 or v <= 1.0 or a == 0.0:
+        return dt
+    t_free = g.last_shift_s + p.gearbox.min_shift_interval_s - st.vehicle.time_s
+    gb = tb.gearbox
+    gear = g.gear
+    up = a > 0.0
+    if (up and gear >= gb.ratios.size - 1) or (not up and gear == 0):
+        return dt
+    t, _ = tractor_engine_side(p, gb, sv.tractor_demand_n, sv.drive_wheel_speed_mps, gear,
+                               sv.retarder_out_nm, t_ret_in)
+    e2 = st.tyres.slip2
+    k = gb.ratios[gear] / p.axles.radius2_m * p.gearbox.axle_ratio
+    w0 = wheel_tangential_speed(v, e2) * k
+    w1 = wheel_tangential_speed(max(v + a * dt, 0.0), e2) * k
+    if up:
+        beyond0 = above_line(w0, t, gb.up_speed_radps, gb.up_torque_nm)
+        beyond1 = above_line(w1, t, gb.up_speed_radps, gb.up_torque_nm)
+    else:
+        beyond0 = below_line(w0, t, gb.down_speed_radps, gb.down_torque_nm)
+        beyond1 = below_line(w1, t, gb.down_speed_radps, gb.down_torque_nm)
+    if not beyond1 or (beyond0 and t_free <= 0.0):
+        return dt       # no line reached, or the rules judge it at this step's start
+    hi = 0.0
+    if not beyond0:
+        # the crossing, by bisection on the fraction of the step (to 1/4096 of it)
+        lo = 0.0
+        hi = 1.0
+        for _ in range(12):
+            x = 0.5 * (lo + hi)
+            w = w0 + x * (w1 - w0)
+            if (above_line(w, t, gb.up_speed_radps, gb.up_torque_nm) if up
+                    else below_line(w, t, gb.down_speed_radps, gb.down_torque_nm)):
+                hi = x
+            else:
+                lo = x
+    t_act = max(hi * dt, t_free)
+    if t_act >= dt:
+        return dt
+    return max(t_act, 0.1 * dt)
+
+
+@inline
 def lands_in_gear(p, gb, en, g, v_t2_end, f_dem, t_ret_out, t_ret_in, e_land):
     """True when gear g, at the speed the truck will have at the end of the shift's traction
     interruption, runs above idle and stays outside its downshift zone, i.e. where the
