@@ -7,6 +7,14 @@ numba's cache and the loss tables warm, best of 9 [ms]; ``full_timeseries_ms`` b
 the steps that run takes (the default options take adaptive steps); ``fixed_steps`` beside
 each, the same with ``SimOptions(adaptive_steps=False)``.
 
+``kernel_ms`` beside it is the compiled loop alone on the same run (best of 9), so
+``value - kernel_ms`` is what the call spends around it (the inputs, the strategy's set-up,
+the KPI sums), and ``kernel_us_per_step`` the loop's cost per step. ``coarse_*``: the same
+with the coarsest step of the convergence grid, ``SimOptions(ds_max_m=20, dt_max_s=2)``,
+and ``*_fc_rel`` / ``*_time_rel`` the default's and the coarse run's fuel and trip time
+against the fine reference step (0.25 m, 0.05 s, fixed steps): what a trip costs, and how
+far from the fine step, as the steps grow.
+
 ``long_route_peak_rss_mb``: the peak resident memory of a fresh process that simulates the
 same truck over Regional Delivery repeated 80 times end to end (about 2 070 km, built here
 from the cycle as ``load_vecto_job`` reads it: VECTO's rows that repeat target and grade
@@ -107,6 +115,44 @@ def long_route_child(how: str) -> None:
                           "csv_mb": (Path(tmp) / "timeseries.csv").stat().st_size / 2**20}))
 
 
+def kernel_ms(truck, route, driver, options):
+    """The compiled loop alone on this run [ms] (best of REPEATS) and its steps: the inputs
+    and the strategy's arrays built once, outside the timing."""
+    import numpy as np
+
+    from hatsim.params import EnergyOptions
+    from hatsim.sim import layout
+    from hatsim.sim.build import loop_inputs
+    from hatsim.sim.loop import compiled_loop
+    from hatsim.strategies import SetupContext, strategy_by_name
+
+    strategy = strategy_by_name("none")
+    truck = strategy.vehicle(truck)
+    li = loop_inputs(truck, route, driver, options, strategy)
+    ctx = SetupContext(truck=truck, route=route, driver=driver, options=options,
+                       params=li.params[0], tables=li.tables, energy=EnergyOptions())
+    sdata, mem, plan = strategy.setup(ctx).arrays()
+    kernel = compiled_loop()
+    decide = vars(strategy).get("decide", type(strategy).decide)
+
+    out = np.zeros(100_000, layout.OUTPUT_DTYPE)
+
+    def run():
+        out.fill(0)
+        args = (li.params, li.fbuf, li.ibuf, li.index, out, layout.new_state(),
+                layout.new_step(), decide, sdata, mem.copy(), plan)
+        t0 = time.perf_counter()
+        n = kernel(*args)
+        return time.perf_counter() - t0, n
+
+    run()
+    best, n = math.inf, 0
+    for _ in range(REPEATS):
+        sec, n = run()
+        best = min(best, sec)
+    return best * 1e3, n
+
+
 def child_run(how: str) -> tuple[float, float, dict]:
     """Peak RSS [MB], wall time [s] and what one child process printed."""
     t0 = time.perf_counter()
@@ -138,9 +184,24 @@ def main() -> None:
     full_ms, _ = best_ms(lambda: simulate(truck, route, "none", driver))
     fixed = SimOptions(adaptive_steps=False)
     fx_ms, (fx_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, fixed))
+    k_ms, k_steps = kernel_ms(truck, route, driver, SimOptions())
+    coarse = SimOptions(ds_max_m=20.0, dt_max_s=2.0)
+    c_ms, (c_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, coarse))
+    fine, _ = simulate_kpis(truck, route, "none", driver,
+                            SimOptions(ds_max_m=0.25, dt_max_s=0.05, adaptive_steps=False))
+
+    def rel(k, key):
+        return round(k[key] / fine[key] - 1.0, 5)
+
     print(json.dumps({"name": "trip_ms_regional_delivery", "value": round(ms, 2), "unit": "ms",
                       "path": "simulate_kpis", "full_timeseries_ms": round(full_ms, 2),
-                      "fixed_steps_ms": round(fx_ms, 2),
+                      "fixed_steps_ms": round(fx_ms, 2), "kernel_ms": round(k_ms, 2),
+                      "kernel_us_per_step": round(k_ms * 1e3 / k_steps, 3),
+                      "default_fc_rel": rel(kpis, "fuel_g"),
+                      "default_time_rel": rel(kpis, "trip_time_s"),
+                      "coarse_ms": round(c_ms, 2), "coarse_steps": c_kpis["steps"],
+                      "coarse_fc_rel": rel(c_kpis, "fuel_g"),
+                      "coarse_time_rel": rel(c_kpis, "trip_time_s"),
                       "distance_km": round(kpis["distance_km"], 2)}))
     print(json.dumps({"name": "trip_steps_regional_delivery", "value": kpis["steps"],
                       "unit": "steps", "fixed_steps": fx_kpis["steps"]}))

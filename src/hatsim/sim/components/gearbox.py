@@ -138,12 +138,17 @@ def shift_cut(p, tb, st, sv, t_ret_in, dt):
     up = a > 0.0
     if (up and gear >= gb.ratios.size - 1) or (not up and gear == 0):
         return dt
-    t, _ = tractor_engine_side(p, gb, sv.tractor_demand_n, sv.drive_wheel_speed_mps, gear,
-                               sv.retarder_out_nm, t_ret_in)
     e2 = st.tyres.slip2
     k = gb.ratios[gear] / p.axles.radius2_m * p.gearbox.axle_ratio
     w0 = wheel_tangential_speed(v, e2) * k
     w1 = wheel_tangential_speed(max(v + a * dt, 0.0), e2) * k
+    # short of the upshift line's lowest speed, or beyond the downshift line's highest, the
+    # rule cannot hold whatever the torque
+    if (w1 < gb.up_speed_radps[0]) if up else \
+            (w1 > gb.down_speed_radps[gb.down_speed_radps.size - 1]):
+        return dt
+    t, _ = tractor_engine_side(p, gb, sv.tractor_demand_n, sv.drive_wheel_speed_mps, gear,
+                               sv.retarder_out_nm, t_ret_in)
     if up:
         beyond0 = above_line(w0, t, gb.up_speed_radps, gb.up_torque_nm)
         beyond1 = above_line(w1, t, gb.up_speed_radps, gb.up_torque_nm)
