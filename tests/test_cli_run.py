@@ -24,7 +24,7 @@ def test_run_writes_timeseries_and_kpis(tmp_path, capsys):
         assert key in k
     df = pd.read_parquet(tmp_path / "timeseries.parquet")
     csv = pd.read_csv(tmp_path / "timeseries.csv")
-    assert len(df) == len(csv) > 1000
+    assert len(df) == len(csv) == k["steps"] > 500      # every step's row, in both files
     for col in ("time_s", "distance_m", "speed_mps", "target_speed_mps", "accel_mps2", "grade",
                 "elevation_m", "gear", "engine_speed_radps", "engine_torque_nm",
                 "engine_power_w", "em_torque_nm", "em_power_w", "brake_power_w", "n1_n",

@@ -6,7 +6,7 @@ come from scripts/convergence.py.
 
 Measured (docs/simulation.md): every setting within 0.2 % (the largest -0.20 % FC, Regional
 Delivery at 10 m, 2 s, adaptive); the default within 0.1 % (Regional Delivery +0.08 % FC,
-+0.05 % time; the paper's road +0.01 % / -0.01 %); fixed steps at the default +0.14 % /
++0.05 % time; the paper's road +0.01 % / -0.00 %); fixed steps at the default +0.14 % /
 +0.08 % and +0.01 % / -0.01 %. The bounds are the issue's (0.5 %, 0.1 %): neighbouring
 settings differ by up to 0.3 % where a gear choice on a knife's edge falls the other way.
 """
@@ -47,7 +47,7 @@ def test_every_step_setting_within_half_a_percent(grids, trip, adaptive):
 def test_the_default_step_within_a_tenth_of_a_percent(grids, trip):
     # the default options: adaptive steps (long ones where nothing changes, 0.1 s in a
     # launch, 2 m / 0.5 s elsewhere). Measured: Regional Delivery +0.08 % FC, +0.05 % time;
-    # the paper's road +0.01 % / -0.01 %
+    # the paper's road +0.01 % / -0.00 %
     f, t = grids[trip, True][DEFAULT]
     assert abs(f) <= 0.001 and abs(t) <= 0.001, (trip, f, t)
 
@@ -97,26 +97,31 @@ def test_adaptive_steps_take_fewer_steps_and_keep_the_books():
     assert k["fuel_g_per_km"] == pytest.approx(k0["fuel_g_per_km"], rel=2e-3)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(kp=st.floats(0.01, 20.0), total_s=st.floats(0.05, 10.0), n=st.integers(1, 40),
-       err0=st.floats(-5.0, 5.0))
-def test_the_p_command_follows_the_continuous_loop_whatever_the_step(kp, total_s, n, err0):
-    # pure P control (no integral) towards a fixed target, integrated as the loop does it
-    # (v += a dt): after any number of equal steps the error is the continuous loop's,
-    # err0 exp(-kp t), and no step overshoots the target
+       err0=st.floats(-5.0, 5.0), ki=st.sampled_from([0.0, 0.05, 2.0]),
+       integral=st.floats(-10.0, 10.0))
+def test_the_pi_command_follows_the_continuous_loop_whatever_the_step(kp, total_s, n, err0,
+                                                                     ki, integral):
+    # the speed controller towards a fixed target with its integral held, integrated as the
+    # loop does it (v += a dt): after any number of equal steps the error is the continuous
+    # loop's, decaying as exp(-kp t) towards the integral's offset -u / kp (u = ki integral),
+    # and no step goes past that offset
     from types import SimpleNamespace
 
     from hatsim.sim.components.driver import pi_command
 
-    dp = SimpleNamespace(kp_per_s=kp, ki_per_s2=0.0)
+    dp = SimpleNamespace(kp_per_s=kp, ki_per_s2=ki)
+    off = -ki * integral / kp
     dt = total_s / n
     err = err0
     for _ in range(n):
-        a = pi_command.py_func(dp, err, 0.0, 1.0 / dt)
+        a = pi_command.py_func(dp, err, integral, 1.0 / dt)
         step = a * dt
-        assert abs(step) <= abs(err) * (1 + 1e-12)
+        assert abs(step) <= abs(err - off) * (1 + 1e-12) + 1e-12
         err -= step
-    assert err == pytest.approx(err0 * math.exp(-kp * total_s), rel=1e-9, abs=1e-12)
+    want = off + (err0 - off) * math.exp(-kp * total_s)
+    assert err == pytest.approx(want, rel=1e-9, abs=1e-9)
 
 
 def _rd_time_above_rpm(vecto_dir, rpm_min, **options):

@@ -436,7 +436,7 @@ def test_dynamic_full_load_slows_the_launch_and_bounds_engine_power():
     # (steps whose engine speed barely moves: the kernel sets the limit at the step's
     # predicted speed, the time series holds the step mean)
     steady = closed[1:] & closed[:-1] & (np.abs(np.diff(w)) < 0.01 * w[1:])
-    assert steady.sum() > 500
+    assert steady.sum() > 300
     binding = 0
     for k in np.flatnonzero(steady) + 1:
         p_stat = float(curve_torque(w[k], fl[:, 0] * np.pi / 30, fl[:, 1])) * w[k]

@@ -173,13 +173,18 @@ def pi_command(dp, err, integral_m, inv_dt):
     """The speed controller's acceleration command [m/s^2] for the speed error ``err``
     [m/s] and its integral [m], over a step of 1 / ``inv_dt`` [s].
 
-    The proportional action over the step is the continuous loop's, dv/dt = kp (v_ref - v):
-    the error decays by exp(-kp dt) within the step, so the command is
-    (1 - exp(-kp dt)) / dt err, whatever the step's length. (kp err held over the step
-    would do more, the more the longer the step: 58 % more at kp dt = 1, and beyond
-    kp dt = 2 the speed would oscillate ever wider.) It never commands more than lands on
-    the target at the step's end."""
-    return -math.expm1(-dp.kp_per_s / inv_dt) * inv_dt * err + dp.ki_per_s2 * integral_m
+    Over the step the command is the continuous loop's, dv/dt = kp (v_ref - v) + u with the
+    integral's push u = ki integral held: the error decays by exp(-kp dt) towards the offset
+    u / kp within the step, so the command is (1 - exp(-kp dt)) / dt (err + u / kp)
+    (kp err + u for a short step; u alone without a proportional gain), whatever the
+    step's length. (kp err + u held over the step would do more, the more the longer the
+    step: 58 % more at kp dt = 1, and beyond kp dt = 2 the speed would oscillate ever
+    wider.)"""
+    kp = dp.kp_per_s
+    u = dp.ki_per_s2 * integral_m
+    if kp <= 0.0:
+        return u
+    return -math.expm1(-kp / inv_dt) * inv_dt * (err + u / kp)
 
 
 @inline
