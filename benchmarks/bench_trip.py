@@ -115,44 +115,6 @@ def long_route_child(how: str) -> None:
                           "csv_mb": (Path(tmp) / "timeseries.csv").stat().st_size / 2**20}))
 
 
-def kernel_ms(truck, route, driver, options):
-    """The compiled loop alone on this run [ms] (best of REPEATS) and its steps: the inputs
-    and the strategy's arrays built once, outside the timing."""
-    import numpy as np
-
-    from hatsim.params import EnergyOptions
-    from hatsim.sim import layout
-    from hatsim.sim.build import loop_inputs
-    from hatsim.sim.loop import compiled_loop
-    from hatsim.strategies import SetupContext, strategy_by_name
-
-    strategy = strategy_by_name("none")
-    truck = strategy.vehicle(truck)
-    li = loop_inputs(truck, route, driver, options, strategy)
-    ctx = SetupContext(truck=truck, route=route, driver=driver, options=options,
-                       params=li.params[0], tables=li.tables, energy=EnergyOptions())
-    sdata, mem, plan = strategy.setup(ctx).arrays()
-    kernel = compiled_loop()
-    decide = vars(strategy).get("decide", type(strategy).decide)
-
-    out = np.zeros(100_000, layout.OUTPUT_DTYPE)
-
-    def run():
-        out.fill(0)
-        args = (li.params, li.fbuf, li.ibuf, li.index, out, layout.new_state(),
-                layout.new_step(), decide, sdata, mem.copy(), plan)
-        t0 = time.perf_counter()
-        n = kernel(*args)
-        return time.perf_counter() - t0, n
-
-    run()
-    best, n = math.inf, 0
-    for _ in range(REPEATS):
-        sec, n = run()
-        best = min(best, sec)
-    return best * 1e3, n
-
-
 def child_run(how: str) -> tuple[float, float, dict]:
     """Peak RSS [MB], wall time [s] and what one child process printed."""
     t0 = time.perf_counter()
@@ -184,7 +146,10 @@ def main() -> None:
     full_ms, _ = best_ms(lambda: simulate(truck, route, "none", driver))
     fixed = SimOptions(adaptive_steps=False)
     fx_ms, (fx_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, fixed))
-    k_ms, k_steps = kernel_ms(truck, route, driver, SimOptions())
+    from bench_sim import time_kernel     # the loop alone, as bench_sim times it
+
+    k_sec, k_steps, _ = time_kernel(truck, route, driver, SimOptions())
+    k_ms = k_sec * 1e3
     coarse = SimOptions(ds_max_m=20.0, dt_max_s=2.0)
     c_ms, (c_kpis, _) = best_ms(lambda: simulate_kpis(truck, route, "none", driver, coarse))
     fine, _ = simulate_kpis(truck, route, "none", driver,

@@ -88,7 +88,7 @@ def test_adaptive_steps_take_fewer_steps_and_keep_the_books():
     res = simulate(truck, road, "none", None, SimOptions())          # adaptive steps
     k, k0 = res.kpis, fixed.kpis
     assert k["completed"] and k0["completed"]
-    assert k["steps"] < 0.85 * k0["steps"]        # measured 4,761 against 6,151
+    assert k["steps"] < 0.85 * k0["steps"]        # measured 3,321 against 6,157
     assert abs(k["energy_balance_residual"]) < 1e-9
     df = res.df
     assert df["dt_s"].max() == pytest.approx(2.0)          # dt_cruise_max_s
@@ -126,7 +126,7 @@ def test_the_pi_command_follows_the_continuous_loop_whatever_the_step(kp, total_
 
 def _rd_time_above_rpm(vecto_dir, rpm_min, **options):
     """Time [s] the engine spends above ``rpm_min`` on Regional Delivery (VECTO's truck at
-    reference loading, hatsim's default driver options otherwise)."""
+    reference loading, VECTO's driver, ``SimOptions(**options)``)."""
     from hatsim.io.vecto import load_vecto_job
     from hatsim.params import SimOptions
     from hatsim.sim.run import simulate

@@ -18,7 +18,7 @@ from numba import njit
 from hatsim.physics.loads import wheel_tangential_speed
 from hatsim.sim.compiled import curve_torque, inline
 from hatsim.sim.components import eaxle
-from hatsim.sim.components.axles import bounded_slip, slip_spin_up_torque
+from hatsim.sim.components.axles import bounded_slip, held_slip, slip_spin_up_torque
 from hatsim.sim.components.brakes import retarder_wheel_force, service_brake_force
 from hatsim.sim.components.driver import MODE_BRAKE, MODE_COAST, MODE_SHIFT
 from hatsim.sim.components.engine import dynamic_full_load_torque, run_down
@@ -27,19 +27,20 @@ from hatsim.sim.components.gearbox import tractor_engine_side
 
 @inline
 def limit_excess(p, gb, f, t_target, i_k, m_in, f3, f_res, v_t2, gear, t_ret_out, t_ret_in,
-                 slip_k, v, dt, e0, f_e, f_adh):
+                 slip_k, v, dt, e0, n2, f_adh):
     """(g(F), T_in(F), axle input torque at F) of :func:`solve_engine_limit` at the drive
     axle's force ``f`` [N]."""
     t_in, t_ax = tractor_engine_side(p, gb, f, v_t2, gear, t_ret_out, t_ret_in)
     g = (t_in + i_k * (f + f3 - f_res) / m_in
-         + slip_spin_up_torque(f, f_adh, slip_k, v + (f + f3 - f_res) / m_in * dt, e0, f_e)
+         + slip_spin_up_torque(f, f_adh, slip_k, v + (f + f3 - f_res) / m_in * dt, e0, n2,
+                               p.axles.slip_stiffness2)
          - t_target)
     return g, t_in, t_ax
 
 
 @njit(cache=True)
 def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, gear,
-                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh):
+                       t_ret_out, t_ret_in, slip_k, v, dt, e0, n2, f_adh):
     """Drive-axle force when the engine sits on a torque limit.
 
     Solves g(F) = T_in(F) + I k a(F) + S(F) - t_target = 0 with a(F) = (F + f3 - f_res)/m_in,
@@ -48,20 +49,21 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
     takes or gives I k a as the truck accelerates, and S(F) what spinning the wheels up to the
     slip of F takes (:func:`hatsim.sim.components.axles.slip_spin_up_torque`) at the speed
     v + a(F) dt the step ends with (``slip_k`` = I k / dt, zero without tyre slip) and the
-    slip of F held within the adhesion ``f_adh`` (the force the traction limit leaves);
-    :func:`limit_excess` evaluates g. ``f_0`` is the demanded force and ``g_0`` its excess
+    slip of F held within the adhesion ``f_adh`` (the force the traction limit leaves), on the
+    drive axle's normal load ``n2``; :func:`limit_excess` evaluates g. ``f_0`` is the demanded force and ``g_0`` its excess
     over the limit. Secant steps from a lossless first guess; the tables are piecewise
     linear, so two or three evaluations of T_in suffice.
 
     Returns (F, T_in(F), axle input torque at F).
     """
     kk = p.gearbox.axle_ratio * gb.ratios[gear] / p.axles.radius2_m
+    f_e = p.axles.slip_stiffness2 * max(n2, 1.0)       # force per unit slip [N]
     slope = 1.0 / kk + i_k / m_in + slip_k * max(v + (f_0 + f3 - f_res) / m_in * dt, 0.0) / f_e
     f_a = f_0
     g_a = g_0
     f_b = f_a - g_a / slope
     g_b, t_in, t_ax = limit_excess(p, gb, f_b, t_target, i_k, m_in, f3, f_res, v_t2, gear,
-                                   t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh)
+                                   t_ret_out, t_ret_in, slip_k, v, dt, e0, n2, f_adh)
     for _it in range(6):
         if abs(g_b) < 1e-6:
             break
@@ -73,7 +75,7 @@ def solve_engine_limit(p, gb, f_0, g_0, t_target, i_k, m_in, f3, f_res, v_t2, ge
         g_a = g_b
         f_b = f_new
         g_b, t_in, t_ax = limit_excess(p, gb, f_b, t_target, i_k, m_in, f3, f_res, v_t2, gear,
-                                       t_ret_out, t_ret_in, slip_k, v, dt, e0, f_e, f_adh)
+                                       t_ret_out, t_ret_in, slip_k, v, dt, e0, n2, f_adh)
     return f_b, t_in, t_ax
 
 
@@ -196,8 +198,7 @@ def solve(p, tb, st, sv, t_ret_in):
         # the drive tyres' slip at the step's end at the commanded force: the input's speed
         # there is the wheels' tangential speed, which the slip raises (after a shift's
         # interruption the step starts without slip and ends with that of its force)
-        e_cmd = bounded_slip(min(max(f2_req, -f2_adh), f2_adh), n2,
-                             p.axles.slip_stiffness2) if slip_on else e2
+        e_cmd = held_slip(f2_req, f2_adh, n2, p.axles.slip_stiffness2) if slip_on else e2
         for _attempt in range(2):
             # a slipping clutch locks within the step if the input reaches the engine's speed at
             # the commanded acceleration; the engine then follows the input as with a closed
@@ -217,7 +218,8 @@ def solve(p, tb, st, sv, t_ret_in):
             f2 = f2_req
             t_in = t_in_req
             t_ax_in = t_ax_req
-            t_spin_req = slip_spin_up_torque(f2_req, f2_adh, slip_k, v + a_cmd * dt, e2, f_e)
+            t_spin_req = slip_spin_up_torque(f2_req, f2_adh, slip_k, v + a_cmd * dt, e2, n2,
+                                             p.axles.slip_stiffness2)
             at_limit = 0                      # 1: full load, -1: drag
             # first read at the acceleration the truck has had (up to the command): near full
             # load that is what the limit gives, so one solve settles; a step the limit does not
@@ -235,8 +237,7 @@ def solve(p, tb, st, sv, t_ret_in):
             for it in range(20):
                 e_st = e2
                 if slip_on and (not slipping or lock):
-                    e_st = bounded_slip(min(max(f_st, -f2_adh), f2_adh), n2,
-                                        p.axles.slip_stiffness2)
+                    e_st = held_slip(f_st, f2_adh, n2, p.axles.slip_stiffness2)
                 w_gb1 = wheel_tangential_speed(max(v + a_st * dt, 0.0), e_st) * kr
                 if not slipping or lock:
                     w_chk = 0.5 * (w_e + max(w_gb1, w_e if lock else 0.0))
@@ -277,7 +278,7 @@ def solve(p, tb, st, sv, t_ret_in):
                 f2, t_in, t_ax_in = solve_engine_limit(p, gb, f2_req, t_e - t_lim,
                                                        t_lim - t_aux - t_sync, I_e * k_fly,
                                                        m_in, f3, f_res, v_t2, gear, t_ret_out,
-                                                       t_ret_in, slip_k, v, dt, e2, f_e,
+                                                       t_ret_in, slip_k, v, dt, e2, n2,
                                                        f2_adh)
                 if at_limit == -1:
                     break

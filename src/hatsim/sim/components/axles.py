@@ -68,16 +68,16 @@ def resistances(p, aero, st, sv):
 
 
 @inline
-def slip_spin_up_torque(f, f_adh, slip_k, v_end, e0, f_e):
+def slip_spin_up_torque(f, f_adh, slip_k, v_end, e0, normal_n, stiffness):
     """Engine torque [N m] that spinning the drive wheels up from slip ``e0`` to the slip of
     force ``f`` [N] takes within the step: slip_k max(v_end, 0) (1/(1 - e(f)) - 1/(1 - e0)),
-    with the force held within the adhesion +-``f_adh`` [N], the linear tyre e(f) = f / f_e
-    (``f_e`` = C N2 [N]) limited to +-0.5, ``slip_k`` = I k / dt (zero without tyre slip)
-    and ``v_end`` the speed the step ends with at that force [m/s]."""
+    e(f) the tyre's slip at the force held within the adhesion +-``f_adh`` [N]
+    (:func:`held_slip`, normal load ``normal_n``), ``slip_k`` = I k / dt (zero without tyre
+    slip) and ``v_end`` the speed the step ends with at that force [m/s]."""
     slip_c = slip_k * max(v_end, 0.0)
     if slip_c == 0.0:
         return 0.0
-    e = min(max(min(max(f, -f_adh), f_adh) / f_e, -0.5), 0.5)
+    e = held_slip(f, f_adh, normal_n, stiffness)
     return slip_c * (1.0 / (1.0 - e) - 1.0 / (1.0 - e0))
 
 
@@ -85,3 +85,9 @@ def slip_spin_up_torque(f, f_adh, slip_k, v_end, e0, f_e):
 def bounded_slip(force_n, normal_n, stiffness):
     """Linear tyre slip of a force, limited to +-0.5 [-]."""
     return min(max(linear_slip(force_n, normal_n, stiffness), -0.5), 0.5)
+
+
+@inline
+def held_slip(force_n, adhesion_n, normal_n, stiffness):
+    """:func:`bounded_slip` of a force held within the adhesion +-``adhesion_n`` [-]."""
+    return bounded_slip(min(max(force_n, -adhesion_n), adhesion_n), normal_n, stiffness)

@@ -114,6 +114,15 @@ def above_line(w, t, ws, ts):
 
 
 @inline
+def past_shift_line(gb, up, w, t):
+    """Whether input speed w [rad/s] at torque t [N m] is past the upshift line (``up``:
+    :func:`above_line`) or the downshift line (:func:`below_line`)."""
+    if up:
+        return above_line(w, t, gb.up_speed_radps, gb.up_torque_nm)
+    return below_line(w, t, gb.down_speed_radps, gb.down_torque_nm)
+
+
+@inline
 def shift_cut(p, tb, st, sv, t_ret_in, dt):
     """The step's length [s] cut to end where the shift rules would first act within it,
     so that they act at the next step's start, not up to a step later (how late would
@@ -139,9 +148,9 @@ def shift_cut(p, tb, st, sv, t_ret_in, dt):
     if (up and gear >= gb.ratios.size - 1) or (not up and gear == 0):
         return dt
     e2 = st.tyres.slip2
-    k = gb.ratios[gear] / p.axles.radius2_m * p.gearbox.axle_ratio
-    w0 = wheel_tangential_speed(v, e2) * k
-    w1 = wheel_tangential_speed(max(v + a * dt, 0.0), e2) * k
+    w0 = gearbox_input_speed(p, wheel_tangential_speed(v, e2), gb.ratios[gear])
+    w1 = gearbox_input_speed(p, wheel_tangential_speed(max(v + a * dt, 0.0), e2),
+                             gb.ratios[gear])
     # short of the upshift line's lowest speed, or beyond the downshift line's highest, the
     # rule cannot hold whatever the torque
     if (w1 < gb.up_speed_radps[0]) if up else \
@@ -149,12 +158,8 @@ def shift_cut(p, tb, st, sv, t_ret_in, dt):
         return dt
     t, _ = tractor_engine_side(p, gb, sv.tractor_demand_n, sv.drive_wheel_speed_mps, gear,
                                sv.retarder_out_nm, t_ret_in)
-    if up:
-        beyond0 = above_line(w0, t, gb.up_speed_radps, gb.up_torque_nm)
-        beyond1 = above_line(w1, t, gb.up_speed_radps, gb.up_torque_nm)
-    else:
-        beyond0 = below_line(w0, t, gb.down_speed_radps, gb.down_torque_nm)
-        beyond1 = below_line(w1, t, gb.down_speed_radps, gb.down_torque_nm)
+    beyond0 = past_shift_line(gb, up, w0, t)
+    beyond1 = past_shift_line(gb, up, w1, t)
     if not beyond1 or (beyond0 and t_free <= 0.0):
         return dt       # no line reached, or the rules judge it at this step's start
     hi = 0.0
@@ -164,9 +169,7 @@ def shift_cut(p, tb, st, sv, t_ret_in, dt):
         hi = 1.0
         for _ in range(12):
             x = 0.5 * (lo + hi)
-            w = w0 + x * (w1 - w0)
-            if (above_line(w, t, gb.up_speed_radps, gb.up_torque_nm) if up
-                    else below_line(w, t, gb.down_speed_radps, gb.down_torque_nm)):
+            if past_shift_line(gb, up, w0 + x * (w1 - w0), t):
                 hi = x
             else:
                 lo = x
